@@ -1,0 +1,1 @@
+"""Environment stepping: tasks, observation models, history window, acting policy, chunk adder."""

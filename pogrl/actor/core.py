@@ -1,0 +1,150 @@
+"""The actor core: steps a vector of environments, draws the acted view, feeds the adders."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from pogrl.actor.adder import EpisodeAdder
+from pogrl.actor.history import HistoryLayout, HistoryWindow
+from pogrl.actor.observation import ObservationModel
+from pogrl.actor.policy import ActingPolicy
+from pogrl.actor.tasks import Task
+from pogrl.proto import TrajectoryChunk
+
+
+@dataclass(frozen=True)
+class ActorSettings:
+    run_id: str
+    actor_id: str
+    num_envs: int = 4  # environments stepped together, one batched inference per step
+    history_length: int = 4  # frames in the policy input
+    chunk_rows: int = 128  # new rows after which a chunk is sent even if the episode goes on
+    seed: int = 0  # seeds environments, view draws and action sampling
+
+
+def layout_for(env: gym.Env, obs_dim: int, history_length: int) -> HistoryLayout:
+    space = env.action_space
+    if isinstance(space, gym.spaces.Discrete):
+        return HistoryLayout(obs_dim=obs_dim, action_dim=int(space.n), discrete=True, length=history_length)
+    if isinstance(space, gym.spaces.Box):
+        return HistoryLayout(obs_dim=obs_dim, action_dim=int(np.prod(space.shape)), discrete=False,
+                             length=history_length)
+    raise TypeError(f"action space {space} is not supported (Discrete or Box only)")
+
+
+def task_layout(task: Task, history_length: int) -> HistoryLayout:
+    """The history layout of a task, from one throwaway environment."""
+    env = task.make_env()
+    try:
+        obs_dim = int(np.prod(env.observation_space.shape or (1,)))
+        view_dim = task.make_observation_model().view_dim(obs_dim)
+        return layout_for(env, view_dim, history_length)
+    finally:
+        env.close()
+
+
+class ActorCore:
+    """Holds no training state: environments, views, histories and unsent rows only."""
+
+    def __init__(self, task: Task, settings: ActorSettings) -> None:
+        self.settings = settings
+        self.envs = gym.vector.SyncVectorEnv(
+            [task.make_env for _ in range(settings.num_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP
+        )
+        self.models: list[ObservationModel] = [task.make_observation_model() for _ in range(settings.num_envs)]
+        single = self.envs.envs[0]
+        obs_dim = int(np.prod(single.observation_space.shape or (1,)))
+        self.layout = layout_for(single, self.models[0].view_dim(obs_dim), settings.history_length)
+        self.action_space = single.action_space
+        self.rng = np.random.default_rng([settings.seed, 1])
+        self.history = HistoryWindow(self.layout, settings.num_envs)
+        self.adders = [
+            EpisodeAdder(settings.run_id, settings.actor_id, i, settings.history_length, settings.chunk_rows)
+            for i in range(settings.num_envs)
+        ]
+        self.env_steps = 0
+        self._seq = 0
+        self._episodes = 0
+        self._p_partial = 0.0
+        self._version = 0  # policy version of the unsent rows
+        obs, _ = self.envs.reset(seed=[settings.seed * 10_000 + i for i in range(settings.num_envs)])
+        full, partial = self._views(obs, np.ones(settings.num_envs, dtype=bool))
+        self._acted = self._draw(settings.num_envs)
+        for i in range(settings.num_envs):
+            self.adders[i].start(self._next_episode(), full[i], partial[i], bool(self._acted[i]))
+        self._push(full, partial, np.zeros((settings.num_envs, self.layout.action_dim), np.float32),
+                   np.ones(settings.num_envs, dtype=bool))
+
+    def _next_episode(self) -> int:
+        self._episodes += 1
+        return self._episodes - 1
+
+    def _next_seq(self) -> int:
+        self._seq += 1
+        return self._seq - 1
+
+    def _draw(self, n: int) -> np.ndarray:
+        return self.rng.random(n) < self._p_partial
+
+    def _views(self, obs: np.ndarray, reset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pairs = [
+            (model.reset if reset[i] else model.step)(np.asarray(obs[i]).ravel(), self.rng)
+            for i, model in enumerate(self.models)
+        ]
+        return np.stack([f for f, _ in pairs]), np.stack([p for _, p in pairs])
+
+    def _push(self, full: np.ndarray, partial: np.ndarray, prev: np.ndarray, start: np.ndarray) -> None:
+        acted_obs = np.where(self._acted[:, None], partial, full)
+        self.history.push(acted_obs, self._acted, prev, start)
+
+    def step(self, policy: ActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
+        """One step of every environment; returns the chunks that became complete."""
+        self._p_partial = p_partial
+        chunks = self.flush(self._version) if policy.version != self._version else []
+        self._version = policy.version
+        actions, log_probs = policy.act(self.history.inputs())
+        env_actions = actions
+        if isinstance(self.action_space, gym.spaces.Box):
+            env_actions = np.clip(actions, self.action_space.low, self.action_space.high)
+        obs, rewards, terminated, truncated, infos = self.envs.step(env_actions)
+        done = terminated | truncated
+        if done.any():
+            final = infos["final_obs"]
+            after = np.stack([np.asarray(final[i] if done[i] else obs[i], dtype=np.float32).ravel()
+                              for i in range(len(done))])
+        else:
+            after = obs
+        next_full, next_partial = self._views(after, np.zeros(len(done), dtype=bool))
+        next_acted = self._draw(len(done))
+        for i, adder in enumerate(self.adders):
+            chunk = adder.add(actions[i], float(log_probs[i]), float(rewards[i]), bool(terminated[i]),
+                              bool(truncated[i]), next_full[i], next_partial[i], bool(next_acted[i]),
+                              policy.version, self._seq)
+            if chunk is not None:
+                self._next_seq()
+                chunks.append(chunk)
+        self.env_steps += len(done)
+        prev = self.layout.encode_actions(actions)
+        for i in np.flatnonzero(done):
+            next_full[i], next_partial[i] = self.models[i].reset(np.asarray(obs[i]).ravel(), self.rng)
+            next_acted[i] = self._draw(1)[0]
+            self.adders[i].start(self._next_episode(), next_full[i], next_partial[i], bool(next_acted[i]))
+        self._acted = next_acted
+        self._push(next_full, next_partial, prev, done)
+        return chunks
+
+    def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:
+        """Chunks of every environment's unsent rows, tagged with the version that acted them."""
+        chunks = []
+        for adder in self.adders:
+            chunk = adder.flush(self._version if policy_version is None else policy_version, self._seq)
+            if chunk is not None:
+                self._next_seq()
+                chunks.append(chunk)
+        return chunks
+
+    def close(self) -> None:
+        self.envs.close()

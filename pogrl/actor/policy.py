@@ -1,0 +1,35 @@
+"""The acting policy: the newest weights, batched inference, no training state."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from pogrl.learner.networks import PolicyNet, load_tensors
+from pogrl.proto import PolicyWeights
+
+
+class ActingPolicy:
+    def __init__(self, weights: PolicyWeights, seed: int) -> None:
+        self.version = weights.version
+        self.net = PolicyNet(weights.spec)
+        load_tensors(self.net, weights.tensors)
+        self.net.eval()
+        self.generator = torch.Generator().manual_seed(seed)
+
+    @property
+    def discrete(self) -> bool:
+        return self.net.spec.kind == "categorical"
+
+    @torch.no_grad()
+    def act(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sampled actions ([n] int64 or [n, a] float32, unclipped) and their log-probabilities."""
+        dist = self.net.distribution(torch.from_numpy(inputs))
+        if self.discrete:
+            probs = dist.probs  # type: ignore[attr-defined]
+            actions = torch.multinomial(probs, 1, generator=self.generator).squeeze(-1)
+        else:
+            mean = dist.mean
+            noise = torch.randn(mean.shape, generator=self.generator)
+            actions = mean + noise * dist.stddev
+        return actions.numpy(), dist.log_prob(actions).numpy().astype(np.float32)

@@ -1,0 +1,18 @@
+"""What a task is: an environment that yields full observations, and the model of its partial view."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import gymnasium as gym
+
+from pogrl.actor.observation import ObservationModel
+
+
+@dataclass(frozen=True)
+class Task:
+    task_id: str  # the id given to `pogrl train --task`
+    make_env: Callable[[], gym.Env]  # an environment whose observations are the full state
+    make_observation_model: Callable[[], ObservationModel]  # one per environment instance
+    discount: float | None = None  # the task's own discount for reporting (None: undiscounted)

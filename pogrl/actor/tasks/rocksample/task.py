@@ -1,0 +1,27 @@
+"""RockSample tasks: the partial view hides the true rock values (zeros)."""
+
+from __future__ import annotations
+
+from functools import partial
+
+from pydantic import Field
+
+from pogrl.actor.observation import Mask
+from pogrl.actor.tasks.base import Task
+from pogrl.actor.tasks.options import TaskOptions
+from pogrl.actor.tasks.rocksample.env import DEFAULT_MAX_STEPS, DISCOUNT, RockSampleEnv
+from pogrl.actor.tasks.rocksample.layout import CANONICAL, RockSampleLayout
+
+
+class RockSampleOptions(TaskOptions):
+    max_steps: int = Field(default=DEFAULT_MAX_STEPS, ge=1)
+    layout: RockSampleLayout | None = None  # replaces the canonical board; required by `rocksample`
+
+
+def rocksample_task(task_id: str, options: RockSampleOptions, board: tuple[int, int] | None = None) -> Task:
+    layout = options.layout or (CANONICAL[board] if board else None)
+    if layout is None:
+        raise ValueError(f"task {task_id!r}: option 'layout' is required (size, start, rocks)")
+    hidden = tuple(range(layout.num_rocks))
+    env = partial(RockSampleEnv, layout, options.max_steps)
+    return Task(task_id, env, partial(Mask, hidden), discount=DISCOUNT)

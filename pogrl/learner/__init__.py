@@ -1,0 +1,1 @@
+"""Algorithms as update functions on typed batches; rollout batches; run artefacts."""

@@ -1,0 +1,51 @@
+"""Files a learner leaves in the run directory: the final policy, metrics, the summary."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.networks import PolicyNet
+
+POLICY_FILE = "policy.pt"
+METRICS_FILE = "metrics.jsonl"
+SUMMARY_FILE = "summary.json"
+
+
+def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+def save_policy(path: Path, policy: PolicyNet, layout: HistoryLayout, version: int) -> None:
+    """The acting policy with what is needed to rebuild its input: spec, history layout, version."""
+    tmp = path.with_suffix(".tmp")
+    spec = policy.spec
+    torch.save(
+        {
+            "spec": {f: getattr(spec, f) for f in spec.__struct_fields__},
+            "layout": {"obs_dim": layout.obs_dim, "action_dim": layout.action_dim,
+                       "discrete": layout.discrete, "length": layout.length},
+            "version": version,
+            "state_dict": policy.state_dict(),
+        },
+        tmp,
+    )
+    os.replace(tmp, path)
+
+
+class MetricsWriter:
+    """Appends one JSON line per learner iteration."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def write(self, record: dict[str, Any]) -> None:
+        with self.path.open("a") as handle:
+            handle.write(json.dumps(record, sort_keys=True) + "\n")

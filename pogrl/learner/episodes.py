@@ -1,0 +1,61 @@
+"""Returns of completed training episodes, rebuilt from chunks."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pogrl.proto import TrajectoryChunk
+
+WINDOW = 40
+
+
+@dataclass
+class _Running:
+    total: float = 0.0
+    discounted: float = 0.0
+    steps: int = 0
+    partial_steps: int = 0
+
+
+@dataclass(frozen=True)
+class Episode:
+    total: float
+    discounted: float
+    steps: int
+    partial_fraction: float  # share of the episode's steps acted on the partial view
+
+
+@dataclass
+class EpisodeTracker:
+    """Sums each episode's new rows; an episode completes on its terminated or truncated row."""
+
+    discount: float = 1.0
+    window: deque[Episode] = field(default_factory=lambda: deque(maxlen=WINDOW))
+    completed: int = 0
+    _running: dict[tuple[str, int], _Running] = field(default_factory=dict)
+
+    def add(self, chunk: TrajectoryChunk) -> Episode | None:
+        key = (chunk.actor_id, chunk.episode_id)
+        running = self._running.setdefault(key, _Running())
+        rewards = chunk.rewards.to_numpy()[chunk.n_context :].astype(np.float64)
+        steps = chunk.first_step + np.arange(len(rewards))
+        running.total += float(rewards.sum())
+        running.discounted += float((rewards * self.discount**steps).sum())
+        running.steps += len(rewards)
+        running.partial_steps += int(chunk.acted_partial.to_numpy()[chunk.n_context : -1].sum())
+        if not (chunk.terminated.to_numpy()[-1] or chunk.truncated.to_numpy()[-1]):
+            return None
+        del self._running[key]
+        episode = Episode(running.total, running.discounted, running.steps, running.partial_steps / running.steps)
+        self.window.append(episode)
+        self.completed += 1
+        return episode
+
+    def mean_return(self) -> float | None:
+        return float(np.mean([e.total for e in self.window])) if self.window else None
+
+    def mean_discounted_return(self) -> float | None:
+        return float(np.mean([e.discounted for e in self.window])) if self.window else None

@@ -1,0 +1,152 @@
+"""The on-policy learner core: ingest chunks, update when the batch is full, publish weights."""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.episodes import EpisodeTracker
+from pogrl.learner.networks import tensors_from_module
+from pogrl.learner.ppo import ActorCritic, PPOConfig, ppo_update
+from pogrl.learner.rollout import assemble
+from pogrl.learner.views import View
+from pogrl.proto import PROTOCOL_MAJOR, PolicyWeights, ProtocolError, SampleReport, TrajectoryChunk
+
+
+@dataclass
+class Counters:
+    accepted_samples: int = 0
+    iteration: int = 0
+    policy_version: int = 0
+    duplicates: int = 0
+    dropped: Counter[str] = field(default_factory=Counter)
+
+
+class OnPolicyLearner:
+    """PPO on batches of chunks of the current policy version; pure logic, no bus."""
+
+    def __init__(
+        self,
+        run_id: str,
+        learner_id: str,
+        layout: HistoryLayout,
+        config: PPOConfig,
+        target_samples: int,
+        seed: int,
+        discount: float | None = None,
+        view: View = "acted",
+    ) -> None:
+        torch.manual_seed(seed)
+        self.run_id = run_id
+        self.learner_id = learner_id
+        self.layout = layout
+        self.config = config
+        self.view = view
+        self.target_samples = target_samples
+        self.model = ActorCritic(layout, config)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, eps=1e-5)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.counters = Counters()
+        self.episodes = EpisodeTracker(discount=discount if discount is not None else 1.0)
+        self.reports_discounted = discount is not None
+        self._seen: dict[str, set[int]] = {}
+        self._batch: list[TrajectoryChunk] = []
+        self._batch_samples = 0
+
+    @property
+    def done(self) -> bool:
+        return self.counters.accepted_samples >= self.target_samples and not self._batch
+
+    @property
+    def batch_full(self) -> bool:
+        return self._batch_samples >= self.config.batch_steps
+
+    @property
+    def accepting(self) -> bool:
+        return not self.batch_full and self.counters.accepted_samples < self.target_samples
+
+    def ingest(self, chunk: TrajectoryChunk) -> None:
+        """Take a decoded chunk; raises ProtocolError (duplicate, stale) when it is not trained on.
+
+        Episode returns count every chunk seen once, stale or not: the episode happened.
+        """
+        seen = self._seen.setdefault(chunk.actor_id, set())
+        if chunk.seq in seen:
+            self.counters.duplicates += 1
+            raise ProtocolError("duplicate", f"chunk {chunk.actor_id}/{chunk.seq} already ingested")
+        seen.add(chunk.seq)
+        self.episodes.add(chunk)
+        if chunk.policy_version != self.counters.policy_version or not self.accepting:
+            self.counters.dropped["stale"] += 1
+            raise ProtocolError(
+                "stale", f"chunk of version {chunk.policy_version}, learner at {self.counters.policy_version}"
+            )
+        self._batch.append(chunk)
+        self._batch_samples += chunk.n_new
+        self.counters.accepted_samples += chunk.n_new
+
+    def reject(self, reason: str) -> None:
+        """Count a message the service could not decode."""
+        self.counters.dropped[reason] += 1
+
+    def update(self) -> dict[str, float]:
+        """One PPO update on the collected batch; the policy version moves on by one."""
+        started = time.perf_counter()
+        batch = assemble(
+            self._batch, self.layout, self.view, self.model.value, self.config.gamma, self.config.gae_lambda
+        )
+        metrics = ppo_update(self.model, self.optimizer, batch, self.config, self.generator)
+        self._batch, self._batch_samples = [], 0
+        self.counters.iteration += 1
+        self.counters.policy_version += 1
+        metrics.update(
+            {
+                "iteration": self.counters.iteration,
+                "policy_version": self.counters.policy_version,
+                "global_samples": self.counters.accepted_samples,
+                "batch_samples": len(batch),
+                "mix/partial_fraction": float(batch.partial.float().mean()),
+                "episodes": self.episodes.completed,
+                "return_last40": _nan_to_none(self.episodes.mean_return()),
+                "discounted_return_last40": _nan_to_none(self.episodes.mean_discounted_return()),
+                "time/update_s": time.perf_counter() - started,
+                "dropped/stale": self.counters.dropped["stale"],
+                "duplicates": self.counters.duplicates,
+            }
+        )
+        return metrics
+
+    def weights(self) -> PolicyWeights:
+        return PolicyWeights(
+            v=PROTOCOL_MAJOR,
+            run_id=self.run_id,
+            version=self.counters.policy_version,
+            iteration=self.counters.iteration,
+            spec=self.model.spec,
+            tensors=tensors_from_module(self.model.policy),
+        )
+
+    def report(self) -> SampleReport:
+        return SampleReport(
+            v=PROTOCOL_MAJOR,
+            run_id=self.run_id,
+            learner_id=self.learner_id,
+            accepted_samples=self.counters.accepted_samples,
+            iteration=self.counters.iteration,
+            policy_version=self.counters.policy_version,
+            accepting=self.accepting,
+            done=self.done,
+            episodes=self.episodes.completed,
+            return_last40=self.episodes.mean_return(),
+            dropped=dict(self.counters.dropped),
+            duplicates=self.counters.duplicates,
+        )
+
+
+def _nan_to_none(value: float | None) -> float | None:
+    return None if value is None or not np.isfinite(value) else value

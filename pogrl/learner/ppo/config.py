@@ -1,0 +1,30 @@
+"""PPO settings; defaults are the paper's (supplementary table)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    batch_steps: int = 2048  # samples per update (at least; whole chunks are kept)
+    minibatches: int = 32  # minibatches per epoch
+    epochs: int = 10  # passes over the batch per update
+    clip: float = 0.2  # clipping range of the probability ratio
+    gamma: float = 0.99  # discount
+    gae_lambda: float = 0.95  # GAE lambda
+    lr: float = 3e-4  # Adam learning rate, policy and value
+    hidden: tuple[int, ...] = (64, 64)  # hidden layer widths, policy and value networks
+    activation: Literal["tanh", "relu"] = "tanh"
+    value_coef: float = 0.5  # weight of the value loss
+    entropy_coef: float = 0.0  # weight of the entropy bonus
+    max_grad_norm: float = 0.5  # gradient clipping by global norm
+    normalize_advantages: bool = True  # per minibatch
+
+    def __post_init__(self) -> None:
+        if self.batch_steps < self.minibatches:
+            raise ValueError(f"batch_steps ({self.batch_steps}) must be at least minibatches ({self.minibatches})")
+        for name in ("minibatches", "epochs", "batch_steps"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1")

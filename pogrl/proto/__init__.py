@@ -1,0 +1,36 @@
+"""The wire contract: message types, key expressions, codec, array packing."""
+
+from pogrl.proto.arrays import NDArray
+from pogrl.proto.codec import Decoder, encode
+from pogrl.proto.errors import ProtocolError, RejectReason
+from pogrl.proto.keys import Keys
+from pogrl.proto.messages import (
+    Command,
+    Message,
+    MixingState,
+    PolicySpec,
+    PolicyWeights,
+    SampleReport,
+    Stats,
+    TrajectoryChunk,
+)
+from pogrl.proto.version import PROTOCOL_MAJOR, PROTOCOL_MINOR
+
+__all__ = [
+    "PROTOCOL_MAJOR",
+    "PROTOCOL_MINOR",
+    "Command",
+    "Decoder",
+    "Keys",
+    "Message",
+    "MixingState",
+    "NDArray",
+    "PolicySpec",
+    "PolicyWeights",
+    "ProtocolError",
+    "RejectReason",
+    "SampleReport",
+    "Stats",
+    "TrajectoryChunk",
+    "encode",
+]

@@ -1,0 +1,203 @@
+"""Message types, one per channel. Field comments are the protocol reference (docs/protocol.md).
+
+Evolution rules: a new optional field (with a default) is a minor change and old receivers ignore
+it; removing or retyping a field, or changing a meaning, bumps PROTOCOL_MAJOR.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import msgspec
+
+from pogrl.proto.arrays import NDArray
+from pogrl.proto.errors import ProtocolError
+from pogrl.proto.version import PROTOCOL_MAJOR
+
+NonNegInt = Annotated[int, msgspec.Meta(ge=0)]
+Probability = Annotated[float, msgspec.Meta(ge=0.0, le=1.0)]
+Identifier = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.\-]{1,64}\Z")]  # \Z: "$" would allow a trailing newline
+
+
+class _Message(msgspec.Struct, frozen=True, tag_field="type", tag=True):
+    v: int
+    run_id: Identifier
+
+    def __post_init__(self) -> None:
+        if self.v != PROTOCOL_MAJOR:
+            raise ProtocolError("version", f"protocol major {self.v}, this side speaks {PROTOCOL_MAJOR}")
+
+
+def _check_finite(name: str, value: float | None) -> None:
+    if value is not None and not math.isfinite(value):
+        raise ProtocolError("nonfinite", f"{name} is {value}")
+
+
+class TrajectoryChunk(_Message, frozen=True):
+    """Actor to learner: a contiguous piece of one episode of one environment.
+
+    Rows 0..n_context-1 repeat the episode's preceding steps (already sent) so that the learner
+    can rebuild every new step's history without keeping state; rows n_context..n_rows-1 are new.
+    Observation arrays carry one extra, final row: the observation after the last step (the
+    bootstrap frame). Only the last step may be terminated or truncated.
+    """
+
+    actor_id: Identifier  # the publishing actor process
+    env_index: NonNegInt  # which of the actor's environments
+    episode_id: NonNegInt  # unique per actor
+    seq: NonNegInt  # per-actor chunk sequence number, strictly increasing
+    policy_version: NonNegInt  # version of the weights that chose every new action
+    first_step: NonNegInt  # step index within the episode of the first new row
+    n_context: NonNegInt  # number of leading context rows
+    full_obs: NDArray  # float32 [n_rows + 1, obs_dim]
+    partial_obs: NDArray  # float32 [n_rows + 1, obs_dim]
+    acted_partial: NDArray  # bool [n_rows + 1]: the view the actor acted on was partial
+    actions: NDArray  # int64 [n_rows] (discrete) or float32 [n_rows, action_dim]
+    log_probs: NDArray  # float32 [n_rows]: log-probability under the acting policy
+    rewards: NDArray  # float32 [n_rows]
+    terminated: NDArray  # bool [n_rows]
+    truncated: NDArray  # bool [n_rows]
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        rows = self.rewards.shape[0] if self.rewards.shape else -1
+        per_row = {
+            "actions": self.actions,
+            "log_probs": self.log_probs,
+            "rewards": self.rewards,
+            "terminated": self.terminated,
+            "truncated": self.truncated,
+        }
+        for name, array in per_row.items():
+            if not array.shape or array.shape[0] != rows:
+                raise ProtocolError("shape", f"{name} has {array.shape}, expected {rows} rows")
+        for name, array in {"log_probs": self.log_probs, "rewards": self.rewards}.items():
+            if len(array.shape) != 1 or array.dtype != "float32":
+                raise ProtocolError("shape", f"{name} must be float32 [rows], got {array.dtype}{array.shape}")
+        for name, array in {"terminated": self.terminated, "truncated": self.truncated}.items():
+            if len(array.shape) != 1 or array.dtype != "bool":
+                raise ProtocolError("shape", f"{name} must be bool [rows], got {array.dtype}{array.shape}")
+        if not (self.actions.dtype == "int64" and len(self.actions.shape) == 1) and not (
+            self.actions.dtype == "float32" and len(self.actions.shape) == 2
+        ):
+            raise ProtocolError(
+                "shape", f"actions must be int64 [rows] or float32 [rows, dim], got {self.actions.dtype}"
+            )
+        obs_shape = self.full_obs.shape
+        if len(obs_shape) != 2 or obs_shape[0] != rows + 1 or self.full_obs.dtype != "float32":
+            raise ProtocolError("shape", f"full_obs must be float32 [{rows + 1}, dim], got {obs_shape}")
+        if self.partial_obs.shape != obs_shape or self.partial_obs.dtype != "float32":
+            raise ProtocolError("shape", f"partial_obs {self.partial_obs.shape} differs from full_obs {obs_shape}")
+        if self.acted_partial.shape != [rows + 1] or self.acted_partial.dtype != "bool":
+            raise ProtocolError("shape", f"acted_partial must be bool [{rows + 1}]")
+        if self.n_context >= rows or self.n_context > self.first_step:
+            raise ProtocolError("shape", f"n_context {self.n_context} with {rows} rows at step {self.first_step}")
+        ends = self.terminated.to_numpy()[:-1] | self.truncated.to_numpy()[:-1]
+        if ends.any():
+            raise ProtocolError("shape", "an episode end before the last row")
+
+    @property
+    def n_rows(self) -> int:
+        return self.rewards.shape[0]
+
+    @property
+    def n_new(self) -> int:
+        return self.n_rows - self.n_context
+
+
+Phase = Literal["waiting", "training", "done"]
+
+
+class MixingState(_Message, frozen=True):
+    """Scheduler to all: the global counters and the current mixing probability."""
+
+    seq: NonNegInt  # increases with every broadcast of this scheduler
+    global_samples: NonNegInt  # samples the learner has accepted, over the whole run
+    target_samples: NonNegInt  # the run's sample budget
+    iteration: NonNegInt  # learner iterations (updates) completed
+    policy_version: NonNegInt  # the version the learner is collecting samples for
+    p_partial: Probability  # probability that a new step is acted on the partial view
+    phase: Phase  # waiting for a learner, training, or done
+    paused: bool  # when true actors do not step
+    accepting: bool  # when false the learner is updating and new samples would be stale
+
+
+class PolicySpec(msgspec.Struct, frozen=True):
+    """What an actor needs to rebuild the policy network from its tensors."""
+
+    kind: Literal["categorical", "gaussian"]
+    input_dim: Annotated[int, msgspec.Meta(ge=1)]
+    action_dim: Annotated[int, msgspec.Meta(ge=1)]  # number of actions, or action dimensions
+    hidden: list[Annotated[int, msgspec.Meta(ge=1)]]
+    activation: Literal["tanh", "relu"]
+
+
+class PolicyWeights(_Message, frozen=True):
+    """Learner to actors: the acting policy. Also served by a queryable for late joiners."""
+
+    version: NonNegInt  # increases by one with every update
+    iteration: NonNegInt
+    spec: PolicySpec
+    tensors: dict[str, NDArray]  # torch state_dict of the policy network, by parameter name
+
+
+class SampleReport(_Message, frozen=True):
+    """Learner to scheduler (and anyone listening): what the learner accepted."""
+
+    learner_id: Identifier
+    accepted_samples: NonNegInt  # cumulative over the run
+    iteration: NonNegInt
+    policy_version: NonNegInt  # the version now being collected
+    accepting: bool
+    done: bool  # the learner has finished the run
+    episodes: NonNegInt  # completed training episodes seen
+    return_last40: float | None  # mean return of the last 40 completed episodes
+    dropped: dict[str, NonNegInt]  # rejected chunks by reason
+    duplicates: NonNegInt
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_finite("return_last40", self.return_last40)
+
+
+CommandName = Literal["pause", "resume", "checkpoint", "stop", "set_schedule"]
+
+
+class Command(_Message, frozen=True):
+    """Operator to services."""
+
+    command: CommandName
+    args: dict[str, str | int | float | bool] = {}
+    issued_by: str = ""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name, value in self.args.items():
+            if isinstance(value, float):
+                _check_finite(f"args.{name}", value)
+
+
+Role = Literal["router", "scheduler", "learner", "actor", "api", "launcher"]
+
+
+class Stats(_Message, frozen=True):
+    """Every process, periodically: who it is and what it has done."""
+
+    role: Role
+    process_id: Identifier
+    host: str
+    pid: NonNegInt
+    time: float  # seconds since the epoch
+    policy_version: NonNegInt
+    steps: NonNegInt  # environment steps (actors) or updates (learner)
+    counters: dict[str, float] = {}
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_finite("time", self.time)
+        for name, value in self.counters.items():
+            _check_finite(f"counters.{name}", value)
+
+
+Message = TrajectoryChunk | MixingState | PolicyWeights | SampleReport | Command | Stats

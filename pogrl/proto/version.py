@@ -1,0 +1,4 @@
+"""Protocol version. A receiver rejects any message whose major version differs from its own."""
+
+PROTOCOL_MAJOR = 1
+PROTOCOL_MINOR = 0

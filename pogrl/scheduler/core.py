@@ -1,0 +1,75 @@
+"""The scheduler's state machine: the global sample counter and the mixing probability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from pogrl.proto import PROTOCOL_MAJOR, MixingState, SampleReport
+from pogrl.scheduler.schedules import Schedule
+
+
+@dataclass(frozen=True)
+class SchedulerState:
+    global_samples: int = 0
+    iteration: int = 0
+    policy_version: int = 0
+    accepting: bool = False
+    paused: bool = False
+    learner_seen: bool = False
+    done: bool = False
+
+
+class SchedulerCore:
+    """Pure logic, no bus: feed it reports and commands, read the state to broadcast."""
+
+    def __init__(self, run_id: str, target_samples: int, schedule: Schedule) -> None:
+        self.run_id = run_id
+        self.target_samples = target_samples
+        self.schedule = schedule
+        self.state = SchedulerState()
+        self._seq = 0
+
+    def on_report(self, report: SampleReport) -> bool:
+        """Take a learner report; True when the broadcast state changed.
+
+        The counter only moves forward: a late or reordered report never lowers it.
+        """
+        if report.accepted_samples < self.state.global_samples:
+            return False
+        new = replace(
+            self.state,
+            global_samples=report.accepted_samples,
+            iteration=report.iteration,
+            policy_version=report.policy_version,
+            accepting=report.accepting and not report.done,
+            learner_seen=True,
+            done=report.done,
+        )
+        changed = new != self.state
+        self.state = new
+        return changed
+
+    def set_paused(self, paused: bool) -> bool:
+        changed = paused != self.state.paused
+        self.state = replace(self.state, paused=paused)
+        return changed
+
+    def p_partial(self) -> float:
+        return self.schedule.p_partial(self.state.global_samples)
+
+    def mixing_state(self) -> MixingState:
+        self._seq += 1
+        phase = "done" if self.state.done else "training" if self.state.learner_seen else "waiting"
+        return MixingState(
+            v=PROTOCOL_MAJOR,
+            run_id=self.run_id,
+            seq=self._seq,
+            global_samples=self.state.global_samples,
+            target_samples=self.target_samples,
+            iteration=self.state.iteration,
+            policy_version=self.state.policy_version,
+            p_partial=self.p_partial(),
+            phase=phase,
+            paused=self.state.paused,
+            accepting=self.state.accepting,
+        )

@@ -1,0 +1,223 @@
+"""The bus interface every service talks through, its inbox queue, and the in-memory implementation."""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
+
+
+class Sample(NamedTuple):
+    key: str
+    payload: bytes
+
+
+class Closeable(Protocol):
+    def close(self) -> None: ...
+
+
+class Inbox:
+    """A bounded queue filled from the bus's threads and drained on the service's own thread.
+
+    Never blocks the producer: when full, the new sample is dropped and counted.
+    """
+
+    def __init__(self, maxsize: int = 0, wake: threading.Event | None = None) -> None:
+        self._queue: queue.Queue[Sample] = queue.Queue(maxsize)
+        self._wake = wake
+        self.overflow = 0
+
+    def put(self, sample: Sample) -> None:
+        try:
+            self._queue.put_nowait(sample)
+        except queue.Full:
+            self.overflow += 1
+        if self._wake is not None:
+            self._wake.set()
+
+    def get(self, timeout: float | None = None) -> Sample | None:
+        try:
+            return self._queue.get(timeout=timeout)
+        except queue.Empty:
+            return None
+
+    def drain(self, limit: int | None = None) -> list[Sample]:
+        samples: list[Sample] = []
+        while limit is None or len(samples) < limit:
+            try:
+                samples.append(self._queue.get_nowait())
+            except queue.Empty:
+                break
+        return samples
+
+
+class Subscription(Protocol):
+    inbox: Inbox
+
+    def close(self) -> None: ...
+
+
+LivelinessCallback = Callable[[str, bool], None]
+
+
+class Bus(Protocol):
+    """Publish/subscribe, a queryable for the newest value of a key, and liveliness tokens."""
+
+    def publish(self, key: str, payload: bytes, *, reliable: bool = False) -> None:
+        """reliable=True blocks under congestion instead of dropping (weights, commands)."""
+
+    def subscribe(self, key: str, *, maxsize: int = 0, wake: threading.Event | None = None) -> Subscription: ...
+
+    def serve(self, key: str, provider: Callable[[], bytes | None]) -> Closeable:
+        """Answer queries on `key` with provider()'s bytes (no reply when it returns None)."""
+        ...
+
+    def query(self, key: str, timeout: float) -> list[bytes]: ...
+
+    def token(self, key: str) -> Closeable:
+        """Declare this process alive under `key` until closed."""
+        ...
+
+    def alive(self, pattern: str) -> list[str]:
+        """Keys of the tokens alive now."""
+        ...
+
+    def watch_alive(self, pattern: str, callback: LivelinessCallback) -> Closeable:
+        """callback(key, alive) for every token present now and every later change."""
+        ...
+
+    def close(self) -> None: ...
+
+
+def key_matches(pattern: str, key: str) -> bool:
+    """Zenoh key-expression matching for `*` (one chunk) and `**` (any number of chunks)."""
+    return _match(pattern.split("/"), key.split("/"))
+
+
+def _match(pattern: list[str], key: list[str]) -> bool:
+    if not pattern:
+        return not key
+    head, rest = pattern[0], pattern[1:]
+    if head == "**":
+        return any(_match(rest, key[i:]) for i in range(len(key) + 1))
+    if not key:
+        return False
+    return (head == "*" or head == key[0]) and _match(rest, key[1:])
+
+
+@dataclass
+class _MemorySubscription:
+    hub: MemoryHub
+    pattern: str
+    inbox: Inbox
+
+    def close(self) -> None:
+        self.hub.remove(self)
+
+
+@dataclass
+class _Handle:
+    on_close: Callable[[], None]
+
+    def close(self) -> None:
+        self.on_close()
+
+
+@dataclass
+class MemoryHub:
+    """The shared medium of in-memory buses: what a router is to Zenoh sessions."""
+
+    lock: threading.RLock = field(default_factory=threading.RLock)
+    subscriptions: list[_MemorySubscription] = field(default_factory=list)
+    queryables: dict[int, tuple[str, Callable[[], bytes | None]]] = field(default_factory=dict)
+    tokens: dict[int, str] = field(default_factory=dict)
+    watchers: dict[int, tuple[str, LivelinessCallback]] = field(default_factory=dict)
+    _next_id: int = 0
+
+    def new_id(self) -> int:
+        with self.lock:
+            self._next_id += 1
+            return self._next_id
+
+    def remove(self, subscription: _MemorySubscription) -> None:
+        with self.lock:
+            if subscription in self.subscriptions:
+                self.subscriptions.remove(subscription)
+
+    def notify(self, key: str, alive: bool) -> None:
+        with self.lock:
+            watchers = [cb for pattern, cb in self.watchers.values() if key_matches(pattern, key)]
+        for callback in watchers:
+            callback(key, alive)
+
+
+class MemoryBus:
+    """An in-process bus on a shared MemoryHub, for tests and single-process runs."""
+
+    def __init__(self, hub: MemoryHub) -> None:
+        self.hub = hub
+        self._owned: list[Closeable] = []
+
+    def publish(self, key: str, payload: bytes, *, reliable: bool = False) -> None:
+        with self.hub.lock:
+            targets = [s for s in self.hub.subscriptions if key_matches(s.pattern, key)]
+        for subscription in targets:
+            subscription.inbox.put(Sample(key, payload))
+
+    def subscribe(self, key: str, *, maxsize: int = 0, wake: threading.Event | None = None) -> Subscription:
+        subscription = _MemorySubscription(self.hub, key, Inbox(maxsize, wake))
+        with self.hub.lock:
+            self.hub.subscriptions.append(subscription)
+        self._owned.append(subscription)
+        return subscription
+
+    def serve(self, key: str, provider: Callable[[], bytes | None]) -> Closeable:
+        ident = self.hub.new_id()
+        with self.hub.lock:
+            self.hub.queryables[ident] = (key, provider)
+        return self._own(_Handle(lambda: self._pop(self.hub.queryables, ident)))
+
+    def query(self, key: str, timeout: float) -> list[bytes]:
+        with self.hub.lock:
+            providers = [p for pattern, p in self.hub.queryables.values() if key_matches(pattern, key)]
+        return [reply for reply in (p() for p in providers) if reply is not None]
+
+    def token(self, key: str) -> Closeable:
+        ident = self.hub.new_id()
+        with self.hub.lock:
+            self.hub.tokens[ident] = key
+        self.hub.notify(key, True)
+
+        def release() -> None:
+            if self._pop(self.hub.tokens, ident) is not None:
+                self.hub.notify(key, False)
+
+        return self._own(_Handle(release))
+
+    def alive(self, pattern: str) -> list[str]:
+        with self.hub.lock:
+            return sorted(k for k in self.hub.tokens.values() if key_matches(pattern, k))
+
+    def watch_alive(self, pattern: str, callback: LivelinessCallback) -> Closeable:
+        ident = self.hub.new_id()
+        with self.hub.lock:
+            self.hub.watchers[ident] = (pattern, callback)
+            present = [k for k in self.hub.tokens.values() if key_matches(pattern, k)]
+        for key in present:
+            callback(key, True)
+        return self._own(_Handle(lambda: self._pop(self.hub.watchers, ident)))
+
+    def close(self) -> None:
+        for handle in reversed(self._owned):
+            handle.close()
+        self._owned.clear()
+
+    def _own(self, handle: Closeable) -> Closeable:
+        self._owned.append(handle)
+        return handle
+
+    def _pop(self, table: dict[int, object], ident: int) -> object | None:
+        with self.hub.lock:
+            return table.pop(ident, None)

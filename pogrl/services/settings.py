@@ -1,0 +1,96 @@
+"""Run configuration: one validated, frozen model, loadable from YAML and written back resolved."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from pogrl.learner.ppo import PPOConfig
+
+_ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class BusSettings(_Frozen):
+    mode: Literal["peer", "client", "router"] = "client"  # Zenoh session mode
+    connect: list[str] = []  # endpoints to connect to, e.g. tcp/127.0.0.1:7447
+    listen: list[str] = []  # endpoints to listen on (routers and peers)
+    multicast_scouting: bool = False  # off: every endpoint is explicit
+    connect_timeout_s: float = Field(10.0, gt=0)  # how long a client tries before failing
+
+    @field_validator("connect", "listen")
+    @classmethod
+    def _endpoints(cls, values: list[str]) -> list[str]:
+        for value in values:
+            if not _ENDPOINT.match(value):
+                raise ValueError(f"{value!r} is not a Zenoh endpoint like tcp/127.0.0.1:7447")
+        return values
+
+
+class RunConfig(_Frozen):
+    run_id: str = Field("run", pattern=r"^[A-Za-z0-9_.\-]{1,64}$")  # names every key of the run
+    task: str = "cartpole"  # task id: cartpole, gym:<id>, ... (see docs)
+    mask: str | None = None  # dims zeroed in the partial view, e.g. "1,3" or "2-6"
+    algo: Literal["ppo"] = "ppo"
+    obs: Literal["full", "partial", "guided"] = "guided"  # which view is acted on and trained
+    steps: int = Field(100_000, ge=1)  # sample budget of the run
+    n_mix: int | None = Field(None, ge=1)  # guided: samples until p_partial reaches 1 (default steps/2)
+    actors: int = Field(2, ge=0)  # actor processes
+    envs_per_actor: int = Field(4, ge=1)  # environments each actor steps together
+    history_length: int = Field(4, ge=1)  # frames in the policy input
+    chunk_rows: int = Field(128, ge=1)  # new rows after which an actor sends a chunk
+    seed: int = Field(0, ge=0)
+    torch_threads: int = Field(1, ge=1)  # per process
+    ppo: PPOConfig = PPOConfig()
+    bus: BusSettings = BusSettings()
+    mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
+    stats_interval_s: float = Field(1.0, gt=0)  # how often every process publishes Stats
+
+    @model_validator(mode="after")
+    def _check(self) -> RunConfig:
+        if self.n_mix is not None and self.obs != "guided":
+            raise ValueError("n_mix only applies with obs: guided")
+        return self
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message names the offending field."""
+
+
+def format_validation_error(error: ValidationError) -> str:
+    lines = []
+    for item in error.errors():
+        where = ".".join(str(part) for part in item["loc"]) or "(top level)"
+        lines.append(f"{where}: {item['msg']}")
+    return "invalid config: " + "; ".join(lines)
+
+
+def build_config(base: dict[str, Any] | None = None, **overrides: Any) -> RunConfig:
+    """A RunConfig from a dict (e.g. a YAML file) with CLI overrides on top (None means unset)."""
+    data = dict(base or {})
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as error:
+        raise ConfigError(format_validation_error(error)) from error
+
+
+def load_config(path: Path | None, **overrides: Any) -> RunConfig:
+    base: dict[str, Any] = {}
+    if path is not None:
+        loaded = yaml.safe_load(path.read_text())
+        if loaded is not None and not isinstance(loaded, dict):
+            raise ConfigError(f"invalid config: {path} must hold a mapping at the top level")
+        base = loaded or {}
+    return build_config(base, **overrides)
+
+
+def dump_config(config: RunConfig, path: Path) -> None:
+    path.write_text(yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False))

@@ -1,0 +1,86 @@
+"""Process lifecycle shared by every role: stop on signals or when the parent dies, stats, rejections."""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import socket
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from types import FrameType
+
+from pogrl.proto import PROTOCOL_MAJOR, Keys, ProtocolError, Stats, encode
+from pogrl.proto.messages import Role
+from pogrl.services.bus import Bus
+
+log = logging.getLogger("pogrl")
+
+
+def install_stop_signals(stop: threading.Event) -> None:
+    """SIGTERM and SIGINT set `stop` (main thread only)."""
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
+def watch_parent(parent_pid: int, stop: threading.Event, period_s: float = 0.5) -> threading.Thread:
+    """Set `stop` when the launching process is gone, so no service outlives its launcher."""
+
+    def loop() -> None:
+        while not stop.wait(period_s):
+            if os.getppid() != parent_pid:
+                log.warning("parent process %d is gone; stopping", parent_pid)
+                stop.set()
+
+    thread = threading.Thread(target=loop, name="parent-watch", daemon=True)
+    thread.start()
+    return thread
+
+
+@dataclass
+class RejectionLog:
+    """Counts rejected messages by reason; logs the first of each reason only."""
+
+    role: str
+    counts: Counter[str] = field(default_factory=Counter)
+
+    def add(self, error: ProtocolError) -> None:
+        if self.counts[error.reason] == 0:
+            log.warning("%s rejected a message (%s); further ones with this reason are only counted", self.role,
+                        error)
+        self.counts[error.reason] += 1
+
+
+@dataclass
+class StatsPublisher:
+    bus: Bus
+    keys: Keys
+    role: Role
+    process_id: str
+    interval_s: float
+    _last: float = 0.0
+
+    def maybe_publish(self, policy_version: int, steps: int, counters: dict[str, float] | None = None) -> None:
+        now = time.time()
+        if now - self._last < self.interval_s:
+            return
+        self._last = now
+        stats = Stats(
+            v=PROTOCOL_MAJOR,
+            run_id=self.keys.run_id,
+            role=self.role,
+            process_id=self.process_id,
+            host=socket.gethostname(),
+            pid=os.getpid(),
+            time=now,
+            policy_version=policy_version,
+            steps=steps,
+            counters=counters or {},
+        )
+        self.bus.publish(self.keys.stats(self.role, self.process_id), encode(stats))

@@ -1,0 +1,190 @@
+"""Golden vectors of the wire protocol: one small, deterministic message per file.
+
+Run `python tests/proto/golden/make_golden.py` from the repository root to (re)write the
+`*.msgpack` files next to this script; `--check` only compares and exits 1 on a difference.
+The tests (tests/proto/test_golden.py) import this module for the expected messages and fail
+when `encode(expected)` no longer reproduces a file byte for byte, so an accidental schema change
+is caught. After an intended change, regenerate, review the diff and update docs/protocol.md.
+
+The factories below (`chunk`, `mixing_state`, ...) are also the tests' canonical valid messages.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[2]
+if str(REPO) not in sys.path:  # run as a script from anywhere
+    sys.path.insert(0, str(REPO))
+
+from pogrl.proto import (  # noqa: E402
+    Command,
+    Message,
+    MixingState,
+    NDArray,
+    PolicySpec,
+    PolicyWeights,
+    SampleReport,
+    Stats,
+    TrajectoryChunk,
+    encode,
+)
+
+RUN = "run-1"
+
+
+def arr(values: object, dtype: str) -> NDArray:
+    return NDArray.from_numpy(np.asarray(values, dtype=dtype))
+
+
+def chunk(
+    *,
+    continuous: bool = False,
+    n_rows: int = 3,
+    n_context: int = 1,
+    first_step: int = 5,
+    obs_dim: int = 2,
+    action_dim: int = 2,
+    terminated_last: bool = True,
+    run_id: str = RUN,
+) -> TrajectoryChunk:
+    """A valid chunk: obs values are row*10 + column, so every row is recognisable."""
+    obs = np.arange(n_rows + 1, dtype=np.float32)[:, None] * 10 + np.arange(obs_dim, dtype=np.float32)
+    if continuous:
+        actions = arr(np.arange(n_rows * action_dim).reshape(n_rows, action_dim) * 0.25 - 0.5, "float32")
+    else:
+        actions = arr(np.arange(n_rows) % 4, "int64")
+    terminated = np.zeros(n_rows, dtype=bool)
+    terminated[-1] = terminated_last
+    return TrajectoryChunk(
+        v=1,
+        run_id=run_id,
+        actor_id="actor-0",
+        env_index=1,
+        episode_id=7,
+        seq=42,
+        policy_version=3,
+        first_step=first_step,
+        n_context=n_context,
+        full_obs=arr(obs, "float32"),
+        partial_obs=arr(obs * np.array([1.0] + [0.0] * (obs_dim - 1), dtype=np.float32), "float32"),
+        acted_partial=arr(np.arange(n_rows + 1) % 2 == 1, "bool"),
+        actions=actions,
+        log_probs=arr(-0.5 * np.arange(1, n_rows + 1), "float32"),
+        rewards=arr(np.arange(n_rows) * 0.5 + 1.0, "float32"),
+        terminated=arr(terminated, "bool"),
+        truncated=arr(np.zeros(n_rows, dtype=bool), "bool"),
+    )
+
+
+def mixing_state(run_id: str = RUN) -> MixingState:
+    return MixingState(
+        v=1,
+        run_id=run_id,
+        seq=17,
+        global_samples=12288,
+        target_samples=1000000,
+        iteration=6,
+        policy_version=6,
+        p_partial=0.25,
+        phase="training",
+        paused=False,
+        accepting=True,
+    )
+
+
+def policy_weights(run_id: str = RUN) -> PolicyWeights:
+    return PolicyWeights(
+        v=1,
+        run_id=run_id,
+        version=6,
+        iteration=6,
+        spec=PolicySpec(kind="categorical", input_dim=3, action_dim=2, hidden=[4], activation="tanh"),
+        tensors={
+            "net.0.weight": arr(np.arange(12).reshape(4, 3) * 0.125 - 0.75, "float32"),
+            "net.0.bias": arr(np.zeros(4), "float32"),
+            "net.2.weight": arr(0.25 - np.arange(8).reshape(2, 4) * 0.25, "float32"),
+            "net.2.bias": arr([0.5, -0.5], "float32"),
+        },
+    )
+
+
+def sample_report(run_id: str = RUN, return_last40: float | None = -12.5) -> SampleReport:
+    return SampleReport(
+        v=1,
+        run_id=run_id,
+        learner_id="learner-0",
+        accepted_samples=12288,
+        iteration=6,
+        policy_version=6,
+        accepting=True,
+        done=False,
+        episodes=31,
+        return_last40=return_last40,
+        dropped={"stale": 2, "shape": 1},
+        duplicates=3,
+    )
+
+
+def command(run_id: str = RUN) -> Command:
+    return Command(
+        v=1,
+        run_id=run_id,
+        command="set_schedule",
+        args={"schedule": "linear", "steps": 100000, "start": 1.0, "hold": True},
+        issued_by="api",
+    )
+
+
+def stats(run_id: str = RUN) -> Stats:
+    return Stats(
+        v=1,
+        run_id=run_id,
+        role="actor",
+        process_id="actor-0",
+        host="node-a",
+        pid=4242,
+        time=1700000000.5,
+        policy_version=6,
+        steps=2048,
+        counters={"chunks_sent": 64.0, "steps_per_s": 512.25},
+    )
+
+
+def golden_messages() -> dict[str, Message]:
+    """File stem -> the message the file holds."""
+    return {
+        "trajectory_chunk_discrete": chunk(),
+        "trajectory_chunk_continuous": chunk(continuous=True, terminated_last=False),
+        "mixing_state": mixing_state(),
+        "policy_weights": policy_weights(),
+        "sample_report": sample_report(),
+        "command": command(),
+        "stats": stats(),
+    }
+
+
+def main(argv: list[str]) -> int:
+    check = "--check" in argv
+    differ = []
+    for stem, message in golden_messages().items():
+        path = HERE / f"{stem}.msgpack"
+        payload = encode(message)
+        if check:
+            if not path.exists() or path.read_bytes() != payload:
+                differ.append(path.name)
+        else:
+            path.write_bytes(payload)
+            print(f"wrote {path.relative_to(REPO)} ({len(payload)} bytes)")
+    if differ:
+        print("differ from the current encoding: " + ", ".join(differ))
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
