@@ -21,7 +21,7 @@ class ActorSettings:
     actor_id: str
     num_envs: int = 4  # environments stepped together, one batched inference per step
     history_length: int = 4  # frames in the policy input
-    chunk_rows: int = 128  # new rows after which a chunk is sent even if the episode goes on
+    chunk_rows: int = 64  # new rows after which a chunk is sent even if the episode goes on
     seed: int = 0  # seeds environments, view draws and action sampling
 
 
@@ -128,10 +128,10 @@ class ActorCore:
                 chunks.append(chunk)
         self.env_steps += len(done)
         prev = self.layout.encode_actions(actions)
-        for i in np.flatnonzero(done):
-            next_full[i], next_partial[i] = self.models[i].reset(np.asarray(obs[i]).ravel(), self.rng)
-            next_acted[i] = self._draw(1)[0]
-            self.adders[i].start(self._next_episode(), next_full[i], next_partial[i], bool(next_acted[i]))
+        for k in np.flatnonzero(done).tolist():
+            next_full[k], next_partial[k] = self.models[k].reset(np.asarray(obs[k]).ravel(), self.rng)
+            next_acted[k] = bool(self._draw(1)[0])
+            self.adders[k].start(self._next_episode(), next_full[k], next_partial[k], bool(next_acted[k]))
         self._acted = next_acted
         self._push(next_full, next_partial, prev, done)
         return chunks

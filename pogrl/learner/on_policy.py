@@ -94,16 +94,17 @@ class OnPolicyLearner:
         """Count a message the service could not decode."""
         self.counters.dropped[reason] += 1
 
-    def update(self) -> dict[str, float]:
+    def update(self) -> dict[str, float | None]:
         """One PPO update on the collected batch; the policy version moves on by one."""
         started = time.perf_counter()
         batch = assemble(
             self._batch, self.layout, self.view, self.model.value, self.config.gamma, self.config.gae_lambda
         )
-        metrics = ppo_update(self.model, self.optimizer, batch, self.config, self.generator)
+        diagnostics = ppo_update(self.model, self.optimizer, batch, self.config, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1
         self.counters.policy_version += 1
+        metrics: dict[str, float | None] = dict(diagnostics)
         metrics.update(
             {
                 "iteration": self.counters.iteration,

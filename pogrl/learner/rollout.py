@@ -26,7 +26,7 @@ class RolloutBatch(NamedTuple):
     def __len__(self) -> int:
         return len(self.log_probs)
 
-    def index(self, idx: torch.Tensor) -> RolloutBatch:
+    def subset(self, idx: torch.Tensor) -> RolloutBatch:
         return RolloutBatch(*(field[idx] for field in self))
 
 

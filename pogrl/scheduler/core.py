@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from pogrl.proto import PROTOCOL_MAJOR, MixingState, SampleReport
+from pogrl.proto.messages import Phase
 from pogrl.scheduler.schedules import Schedule
 
 
@@ -59,7 +60,7 @@ class SchedulerCore:
 
     def mixing_state(self) -> MixingState:
         self._seq += 1
-        phase = "done" if self.state.done else "training" if self.state.learner_seen else "waiting"
+        phase: Phase = "done" if self.state.done else "training" if self.state.learner_seen else "waiting"
         return MixingState(
             v=PROTOCOL_MAJOR,
             run_id=self.run_id,

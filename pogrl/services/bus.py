@@ -6,7 +6,7 @@ import queue
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 
 class Sample(NamedTuple):
@@ -191,7 +191,9 @@ class MemoryBus:
         self.hub.notify(key, True)
 
         def release() -> None:
-            if self._pop(self.hub.tokens, ident) is not None:
+            with self.hub.lock:
+                present = self.hub.tokens.pop(ident, None) is not None
+            if present:
                 self.hub.notify(key, False)
 
         return self._own(_Handle(release))
@@ -218,6 +220,6 @@ class MemoryBus:
         self._owned.append(handle)
         return handle
 
-    def _pop(self, table: dict[int, object], ident: int) -> object | None:
+    def _pop(self, table: dict[int, Any], ident: int) -> None:
         with self.hub.lock:
-            return table.pop(ident, None)
+            table.pop(ident, None)

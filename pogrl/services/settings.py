@@ -45,7 +45,7 @@ class RunConfig(_Frozen):
     actors: int = Field(2, ge=0)  # actor processes
     envs_per_actor: int = Field(4, ge=1)  # environments each actor steps together
     history_length: int = Field(4, ge=1)  # frames in the policy input
-    chunk_rows: int = Field(128, ge=1)  # new rows after which an actor sends a chunk
+    chunk_rows: int = Field(64, ge=1)  # new rows after which an actor sends a chunk
     seed: int = Field(0, ge=0)
     torch_threads: int = Field(1, ge=1)  # per process
     ppo: PPOConfig = PPOConfig()

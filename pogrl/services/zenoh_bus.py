@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
 from collections.abc import Callable
@@ -108,15 +109,11 @@ class ZenohBus:
             return
         self._closed = True
         for handle in reversed(self._owned):
-            try:
+            with contextlib.suppress(zenoh.ZError):
                 handle.close()
-            except zenoh.ZError:
-                pass
         for publisher in self._publishers.values():
-            try:
+            with contextlib.suppress(zenoh.ZError):
                 publisher.undeclare()
-            except zenoh.ZError:
-                pass
         self.session.close()
 
     def _own(self, handle: Closeable) -> Closeable:

@@ -50,7 +50,7 @@ def ppo_update(
     for epoch in range(config.epochs):
         order = torch.randperm(n, generator=generator)
         for start in range(0, size * config.minibatches, size):
-            loss, info = ppo_loss(model, batch.index(order[start : start + size]), config)
+            loss, info = ppo_loss(model, batch.subset(order[start : start + size]), config)
             optimizer.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)

@@ -1,0 +1,111 @@
+"""The actor process shell: MixingState and weights in, chunks out. Holds no training state."""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+import torch
+
+from pogrl.actor.core import ActorCore, ActorSettings
+from pogrl.actor.policy import ActingPolicy
+from pogrl.actor.tasks import make_task
+from pogrl.proto import Command, Decoder, Keys, MixingState, PolicyWeights, ProtocolError, encode
+from pogrl.services.bus import Bus
+from pogrl.services.settings import RunConfig
+from pogrl.services.worker import RejectionLog, StatsPublisher
+
+log = logging.getLogger("pogrl")
+IDLE_WAIT_S = 0.2
+WEIGHTS_QUERY_TIMEOUT_S = 2.0
+
+
+def actor_seed(run_seed: int, actor_index: int) -> int:
+    """Distinct, reproducible seeds per actor."""
+    return run_seed * 1_000 + actor_index
+
+
+class ActorService:
+    def __init__(self, bus: Bus, config: RunConfig, process_id: str, actor_index: int) -> None:
+        torch.set_num_threads(config.torch_threads)
+        self.bus = bus
+        self.config = config
+        self.process_id = process_id
+        self.keys = Keys(config.run_id)
+        seed = actor_seed(config.seed, actor_index)
+        self.seed = seed
+        settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.history_length,
+                                 config.chunk_rows, seed)
+        self.core = ActorCore(make_task(config.task, config.mask), settings)
+        self.rejections = RejectionLog(f"actor {process_id}")
+        self.policy: ActingPolicy | None = None
+        self.mixing: MixingState | None = None
+        self._weights_decoder = Decoder(PolicyWeights)
+
+    def _take_weights(self, payload: bytes) -> None:
+        try:
+            weights = self._weights_decoder.decode(payload, self.config.run_id)
+        except ProtocolError as error:
+            self.rejections.add(error)
+            return
+        if self.policy is None or weights.version > self.policy.version:
+            try:
+                self.policy = ActingPolicy(weights, self.seed + weights.version)
+            except ValueError as error:
+                self.rejections.add(ProtocolError("shape", str(error)))
+
+    def can_act(self) -> bool:
+        state, policy = self.mixing, self.policy
+        return (
+            state is not None and policy is not None and state.phase == "training" and not state.paused
+            and state.accepting and policy.version == state.policy_version
+        )
+
+    def run(self, stop: threading.Event) -> None:
+        wake = threading.Event()
+        weights = self.bus.subscribe(self.keys.weights, wake=wake)
+        mixing = self.bus.subscribe(self.keys.mixing, wake=wake)
+        commands = self.bus.subscribe(self.keys.command, wake=wake)
+        mixing_decoder, command_decoder = Decoder(MixingState), Decoder(Command)
+        stats = StatsPublisher(self.bus, self.keys, "actor", self.process_id, self.config.stats_interval_s)
+        self.bus.token(self.keys.alive("actor", self.process_id))
+        for payload in self.bus.query(self.keys.weights, WEIGHTS_QUERY_TIMEOUT_S):
+            self._take_weights(payload)
+        chunk_key = self.keys.chunk(self.process_id)
+        try:
+            while not stop.is_set():
+                for sample in weights.inbox.drain():
+                    self._take_weights(sample.payload)
+                for sample in mixing.inbox.drain():
+                    try:
+                        state = mixing_decoder.decode(sample.payload, self.config.run_id)
+                    except ProtocolError as error:
+                        self.rejections.add(error)
+                        continue
+                    self.mixing = state
+                for sample in commands.inbox.drain():
+                    try:
+                        if command_decoder.decode(sample.payload, self.config.run_id).command == "stop":
+                            stop.set()
+                    except ProtocolError as error:
+                        self.rejections.add(error)
+                if self.mixing is not None and self.mixing.phase == "done":
+                    break
+                if self.policy is not None and self.mixing is not None \
+                        and self.mixing.policy_version > self.policy.version:
+                    for payload in self.bus.query(self.keys.weights, WEIGHTS_QUERY_TIMEOUT_S):
+                        self._take_weights(payload)
+                if not self.can_act():
+                    for chunk in self.core.flush():
+                        self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                    wake.wait(IDLE_WAIT_S)
+                    wake.clear()
+                    continue
+                assert self.policy is not None
+                assert self.mixing is not None
+                for chunk in self.core.step(self.policy, self.mixing.p_partial):
+                    self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                stats.maybe_publish(self.policy.version, self.core.env_steps,
+                                    {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})
+        finally:
+            self.core.close()

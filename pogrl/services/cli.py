@@ -1,0 +1,148 @@
+"""The `pogrl` command line."""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from pogrl.services.bus import Bus
+from pogrl.services.settings import BusSettings, ConfigError, RunConfig, load_config
+from pogrl.services.worker import install_stop_signals, watch_parent
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL with guided observability.")
+
+ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
+ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]
+ParentOpt = Annotated[int | None, typer.Option("--parent-pid", hidden=True)]
+
+
+def _config(path: Path | None, **overrides: Any) -> RunConfig:
+    try:
+        return load_config(path, **overrides)
+    except ConfigError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(2) from error
+
+
+def _bus_settings(config: RunConfig, connect: list[str] | None) -> BusSettings:
+    if not connect:
+        return config.bus
+    return config.bus.model_copy(update={"connect": connect, "mode": "client"})
+
+
+def _serve(settings: BusSettings, parent_pid: int | None, body: Callable[[Bus, threading.Event], None]) -> None:
+    from pogrl.services.zenoh_bus import ZenohBus
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    stop = threading.Event()
+    install_stop_signals(stop)
+    if parent_pid:
+        watch_parent(parent_pid, stop)
+    bus = ZenohBus(settings)
+    try:
+        body(bus, stop)
+    finally:
+        bus.close()
+
+
+@app.command()
+def train(
+    task: Annotated[str | None, typer.Option(help="Task id: cartpole, gym:<id>, rocksample-4-4, ...")] = None,
+    algo: Annotated[str | None, typer.Option(help="Algorithm: ppo.")] = None,
+    obs: Annotated[str | None, typer.Option(help="full, partial or guided.")] = None,
+    steps: Annotated[int | None, typer.Option(help="Sample budget.")] = None,
+    actors: Annotated[int | None, typer.Option(help="Actor processes.")] = None,
+    seed: Annotated[int | None, typer.Option()] = None,
+    mask: Annotated[str | None, typer.Option(help="Dims zeroed in the partial view, e.g. 1,3 or 2-6.")] = None,
+    n_mix: Annotated[int | None, typer.Option(help="Guided: samples until p_partial is 1.")] = None,
+    run_dir: Annotated[Path, typer.Option(help="Where config, metrics, policy and summary go.")] = Path("runs/latest"),
+    config: ConfigOpt = None,
+    in_process: Annotated[bool, typer.Option(help="All services on threads in this process.")] = False,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Train on this machine: a router, the scheduler, the learner and K actors."""
+    from pogrl.services.launcher import RunFailedError, train_in_process, train_processes
+
+    run_config = _config(config, task=task, algo=algo, obs=obs, steps=steps, actors=actors, seed=seed,
+                         mask=mask, n_mix=n_mix)
+    runner = train_in_process if in_process else train_processes
+    try:
+        summary = runner(run_config, run_dir, progress=progress)
+    except KeyboardInterrupt:
+        typer.echo("interrupted; all services stopped", err=True)
+        raise typer.Exit(130) from None
+    except RunFailedError as error:
+        typer.echo(f"run failed: {error}", err=True)
+        raise typer.Exit(1) from error
+    typer.echo(json.dumps(summary, indent=2, sort_keys=True))
+
+
+@app.command()
+def router(
+    listen: Annotated[list[str], typer.Option("--listen", help="Endpoint to listen on.")],
+    parent_pid: ParentOpt = None,
+) -> None:
+    """A Zenoh router for a run's sessions."""
+    from pogrl.services.router_service import run_router
+
+    stop = threading.Event()
+    install_stop_signals(stop)
+    if parent_pid:
+        watch_parent(parent_pid, stop)
+    run_router(listen, stop)
+
+
+@app.command()
+def scheduler(config: ConfigOpt = None, connect: ConnectOpt = None, parent_pid: ParentOpt = None) -> None:
+    """The scheduler: global sample counter and mixing probability."""
+    from pogrl.services.scheduler_service import SchedulerService
+
+    run_config = _config(config)
+    _serve(_bus_settings(run_config, connect), parent_pid,
+           lambda bus, stop: SchedulerService(bus, run_config).run(stop))
+
+
+@app.command()
+def learner(
+    config: ConfigOpt = None,
+    connect: ConnectOpt = None,
+    run_dir: Annotated[Path | None, typer.Option(help="Where metrics, policy and summary go.")] = None,
+    parent_pid: ParentOpt = None,
+) -> None:
+    """The learner: trains on chunks, publishes weights."""
+    from pogrl.services.learner_service import LearnerService
+
+    run_config = _config(config)
+    if run_dir:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    _serve(_bus_settings(run_config, connect), parent_pid,
+           lambda bus, stop: LearnerService(bus, run_config, run_dir).run(stop))
+
+
+@app.command()
+def actor(
+    config: ConfigOpt = None,
+    connect: ConnectOpt = None,
+    index: Annotated[int, typer.Option(help="Actor index: names it and seeds it.")] = 0,
+    parent_pid: ParentOpt = None,
+) -> None:
+    """An actor: steps environments, publishes chunks."""
+    from pogrl.services.actor_service import ActorService
+
+    run_config = _config(config)
+    _serve(_bus_settings(run_config, connect), parent_pid,
+           lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index).run(stop))
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,138 @@
+"""The learner process shell: chunks in; weights, reports and run artefacts out."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from pogrl.actor.core import task_layout
+from pogrl.actor.tasks import make_task
+from pogrl.learner.artifacts import (
+    METRICS_FILE,
+    POLICY_FILE,
+    SUMMARY_FILE,
+    MetricsWriter,
+    save_policy,
+    write_json_atomic,
+)
+from pogrl.learner.on_policy import OnPolicyLearner
+from pogrl.learner.views import View
+from pogrl.proto import Command, Decoder, Keys, ProtocolError, TrajectoryChunk, encode
+from pogrl.scheduler import make_schedule
+from pogrl.services.bus import Bus
+from pogrl.services.settings import RunConfig
+from pogrl.services.worker import RejectionLog, StatsPublisher
+
+REPORT_INTERVAL_S = 0.1
+
+_VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
+
+
+class LearnerService:
+    def __init__(self, bus: Bus, config: RunConfig, run_dir: Path | None, process_id: str = "learner") -> None:
+        torch.set_num_threads(config.torch_threads)
+        self.bus = bus
+        self.config = config
+        self.run_dir = run_dir
+        self.process_id = process_id
+        self.keys = Keys(config.run_id)
+        task = make_task(config.task, config.mask)
+        self.layout = task_layout(task, config.history_length)
+        self.schedule = make_schedule(config.obs, config.steps, config.n_mix)
+        self.core = OnPolicyLearner(
+            config.run_id, process_id, self.layout, config.ppo, config.steps, config.seed,
+            discount=task.discount, view=_VIEWS[config.obs],
+        )
+        self.rejections = RejectionLog("learner")
+        self.metrics = MetricsWriter(run_dir / METRICS_FILE) if run_dir else None
+        self._weights = encode(self.core.weights())
+        self._started = time.monotonic()
+        self.finished = threading.Event()
+
+    def run(self, stop: threading.Event) -> None:
+        wake = threading.Event()
+        chunks = self.bus.subscribe(self.keys.all_chunks, wake=wake)
+        commands = self.bus.subscribe(self.keys.command, wake=wake)
+        chunk_decoder, command_decoder = Decoder(TrajectoryChunk), Decoder(Command)
+        stats = StatsPublisher(self.bus, self.keys, "learner", self.process_id, self.config.stats_interval_s)
+        self.bus.serve(self.keys.weights, lambda: self._weights)
+        self.bus.token(self.keys.alive("learner", self.process_id))
+        self.bus.publish(self.keys.weights, self._weights, reliable=True)
+        self._report()
+        last_report = time.monotonic()
+        while not stop.is_set():
+            wake.wait(REPORT_INTERVAL_S)
+            wake.clear()
+            before = self.core.counters.accepted_samples
+            for sample in chunks.inbox.drain():
+                try:
+                    self.core.ingest(chunk_decoder.decode(sample.payload, self.config.run_id))
+                except ProtocolError as error:
+                    if error.reason not in ("duplicate", "stale"):
+                        self.core.reject(error.reason)
+                    self.rejections.add(error)
+            for sample in commands.inbox.drain():
+                try:
+                    if command_decoder.decode(sample.payload, self.config.run_id).command == "stop":
+                        stop.set()
+                except ProtocolError as error:
+                    self.core.reject(error.reason)
+                    self.rejections.add(error)
+            if not self.core.accepting and not self.core.done:
+                self._report()
+                self._update()
+                self._report()
+                last_report = time.monotonic()
+            elif self.core.counters.accepted_samples != before or time.monotonic() - last_report > 1.0:
+                self._report()
+                last_report = time.monotonic()
+            if self.core.done and not self.finished.is_set():
+                self._finish()
+            stats.maybe_publish(self.core.counters.policy_version, self.core.counters.iteration,
+                                {f"dropped/{k}": float(v) for k, v in self.core.counters.dropped.items()})
+
+    def _report(self) -> None:
+        self.bus.publish(self.keys.report, encode(self.core.report()), reliable=True)
+
+    def _update(self) -> None:
+        metrics: dict[str, Any] = self.core.update()
+        metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
+        metrics["time/wall_s"] = time.monotonic() - self._started
+        self._weights = encode(self.core.weights())
+        self.bus.publish(self.keys.weights, self._weights, reliable=True)
+        if self.metrics:
+            self.metrics.write(metrics)
+
+    def summary(self) -> dict[str, Any]:
+        counters, episodes = self.core.counters, self.core.episodes
+        summary: dict[str, Any] = {
+            "run_id": self.config.run_id,
+            "task": self.config.task,
+            "algo": self.config.algo,
+            "obs": self.config.obs,
+            "steps": self.config.steps,
+            "global_samples": counters.accepted_samples,
+            "iterations": counters.iteration,
+            "policy_version": counters.policy_version,
+            "episodes": episodes.completed,
+            "return_last40": episodes.mean_return(),
+            "p_partial_final": self.schedule.p_partial(counters.accepted_samples),
+            "dropped": dict(counters.dropped),
+            "duplicates": counters.duplicates,
+            "wall_s": time.monotonic() - self._started,
+        }
+        if self.core.reports_discounted:
+            summary["discounted_return_last40"] = episodes.mean_discounted_return()
+        return summary
+
+    def _finish(self) -> None:
+        if self.run_dir:
+            save_policy(self.run_dir / POLICY_FILE, self.core.model.policy, self.layout,
+                        self.core.counters.policy_version)
+            write_json_atomic(self.run_dir / SUMMARY_FILE, self.summary())
+        self.finished.set()
+        self._report()

@@ -1,0 +1,65 @@
+"""Child processes of a launcher: started in their own session, stopped in order, never left behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+
+@dataclass
+class Child:
+    name: str
+    process: subprocess.Popen[bytes]
+    log: IO[bytes]
+
+
+@dataclass
+class ProcessGroup:
+    log_dir: Path
+    children: list[Child] = field(default_factory=list)
+
+    def start(self, name: str, args: list[str]) -> Child:
+        """`python -m pogrl.services.cli ARGS` with output to log_dir/NAME.log."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log = (self.log_dir / f"{name}.log").open("ab")
+        env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1")
+        command = [sys.executable, "-m", "pogrl.services.cli", *args, "--parent-pid", str(os.getpid())]
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                   env=env, start_new_session=True)
+        child = Child(name, process, log)
+        self.children.append(child)
+        return child
+
+    def exited(self) -> list[Child]:
+        return [c for c in self.children if c.process.poll() is not None]
+
+    def stop_all(self, grace_s: float = 10.0) -> None:
+        """SIGTERM to the services, then to the first child (the router they talk through);
+        SIGKILL whatever outlives its grace period."""
+        services, first = self.children[1:], self.children[:1]
+        for group in (services, first):
+            for child in group:
+                if child.process.poll() is None:
+                    child.process.send_signal(signal.SIGTERM)
+            _wait(group, grace_s)
+            for child in group:
+                if child.process.poll() is None:
+                    child.process.kill()
+            _wait(group, grace_s)
+        for child in self.children:
+            child.log.close()
+
+
+def _wait(children: list[Child], timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    for child in children:
+        try:
+            child.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            return

@@ -1,0 +1,16 @@
+"""A Zenoh router process: the rendezvous of every session of a run."""
+
+from __future__ import annotations
+
+import threading
+
+from pogrl.services.settings import BusSettings
+from pogrl.services.zenoh_bus import ZenohBus
+
+
+def run_router(listen: list[str], stop: threading.Event) -> None:
+    bus = ZenohBus(BusSettings(mode="router", listen=listen))
+    try:
+        stop.wait()
+    finally:
+        bus.close()
