@@ -70,13 +70,19 @@ class ActorCore:
         self._episodes = 0
         self._p_partial = 0.0
         self._version = 0  # policy version of the unsent rows
-        obs, _ = self.envs.reset(seed=[settings.seed * 10_000 + i for i in range(settings.num_envs)])
-        full, partial = self._views(obs, np.ones(settings.num_envs, dtype=bool))
-        self._acted = self._draw(settings.num_envs)
-        for i in range(settings.num_envs):
+        self._acted = np.zeros(settings.num_envs, dtype=bool)
+        self._started = False
+
+    def _begin(self) -> None:
+        """Reset every environment; deferred to the first step so the first views use its p_partial."""
+        n = self.settings.num_envs
+        obs, _ = self.envs.reset(seed=[self.settings.seed * 10_000 + i for i in range(n)])
+        full, partial = self._views(obs, np.ones(n, dtype=bool))
+        self._acted = self._draw(n)
+        for i in range(n):
             self.adders[i].start(self._next_episode(), full[i], partial[i], bool(self._acted[i]))
-        self._push(full, partial, np.zeros((settings.num_envs, self.layout.action_dim), np.float32),
-                   np.ones(settings.num_envs, dtype=bool))
+        self._push(full, partial, np.zeros((n, self.layout.action_dim), np.float32), np.ones(n, dtype=bool))
+        self._started = True
 
     def _next_episode(self) -> int:
         self._episodes += 1
@@ -105,6 +111,8 @@ class ActorCore:
         self._p_partial = p_partial
         chunks = self.flush(self._version) if policy.version != self._version else []
         self._version = policy.version
+        if not self._started:
+            self._begin()
         actions, log_probs = policy.act(self.history.inputs())
         env_actions = actions
         if isinstance(self.action_space, gym.spaces.Box):

@@ -45,11 +45,12 @@ def ppo_update(
 ) -> dict[str, float]:
     """Epochs of shuffled minibatches; returns the mean of each diagnostic over the last epoch."""
     n = len(batch)
-    size = max(1, n // config.minibatches)
+    minibatches = max(1, min(config.minibatches, n))  # a last batch may hold fewer samples than minibatches
+    size = max(1, n // minibatches)
     last_epoch: list[dict[str, float]] = []
     for epoch in range(config.epochs):
         order = torch.randperm(n, generator=generator)
-        for start in range(0, size * config.minibatches, size):
+        for start in range(0, size * minibatches, size):
             loss, info = ppo_loss(model, batch.subset(order[start : start + size]), config)
             optimizer.zero_grad()
             loss.backward()

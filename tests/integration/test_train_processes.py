@@ -1,0 +1,62 @@
+"""`pogrl train` as real processes over a real Zenoh router on loopback."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from tests.integration.processes import alive, children_of, pogrl_command, processes_mentioning, wait_for
+
+SUMMARY_FIELDS = {"task", "algo", "obs", "steps", "iterations", "policy_version", "wall_s", "return_last40"}
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path) -> Path:
+    return tmp_path / "run"
+
+
+def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
+    result = subprocess.run(
+        pogrl_command("train", "--task", "cartpole", "--algo", "ppo", "--obs", "guided", "--mask", "1,3",
+                      "--steps", "100000", "--actors", "2", "--run-dir", str(run_dir), "--no-progress"),
+        capture_output=True, timeout=400, check=False,
+    )
+    assert result.returncode == 0, result.stderr.decode()[-3000:]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    print("summary:", json.dumps(summary, sort_keys=True))
+    assert SUMMARY_FIELDS <= set(summary)
+    assert summary["global_samples"] >= 100_000
+    assert summary["p_partial_final"] == 1.0
+    assert summary["iterations"] == summary["policy_version"] >= 100_000 // 2048 - 2
+    assert summary["return_last40"] >= 150
+    lines = (run_dir / "metrics.jsonl").read_text().splitlines()
+    assert len(lines) == summary["iterations"]
+    p_partial = [json.loads(line)["mix/p_partial"] for line in lines]
+    assert p_partial == sorted(p_partial) and p_partial[-1] == 1.0
+    assert (run_dir / "policy.pt").exists() and (run_dir / "config.yaml").exists()
+    assert processes_mentioning(str(run_dir)) == []
+
+
+def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
+    launcher = subprocess.Popen(
+        pogrl_command("train", "--steps", "10000000", "--actors", "2", "--run-dir", str(run_dir), "--no-progress"),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )
+    try:
+        metrics = run_dir / "metrics.jsonl"
+        wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first update", launcher)
+        children = children_of(launcher.pid)
+        print("injected SIGINT into the launcher; live children before:", children)
+        assert len(children) == 5  # router, scheduler, learner, 2 actors
+        launcher.send_signal(signal.SIGINT)
+        assert launcher.wait(timeout=60) == 130
+        wait_for(lambda: alive(children) == [], 30, "every child to exit")
+        print("observed: launcher exit 130, no child left")
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()

@@ -1,0 +1,159 @@
+"""ppo_loss on known ratios, and ppo_update moving a tiny policy the right way, deterministically."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.ppo import ActorCritic, PPOConfig, ppo_loss, ppo_update
+from pogrl.learner.rollout import RolloutBatch
+
+LAYOUT = HistoryLayout(obs_dim=3, action_dim=2, discrete=True, length=2)
+CONFIG = PPOConfig(batch_steps=16, minibatches=2, epochs=4, hidden=(16,), lr=1e-2)
+
+
+def _model(config: PPOConfig = CONFIG, layout: HistoryLayout = LAYOUT, seed: int = 0) -> ActorCritic:
+    torch.manual_seed(seed)
+    return ActorCritic(layout, config)
+
+
+def _batch(model: ActorCritic, n: int = 16, seed: int = 0, advantages: torch.Tensor | None = None) -> RolloutBatch:
+    """A batch whose log_probs are the model's own (ratio 1)."""
+    gen = torch.Generator().manual_seed(seed)
+    inputs = torch.randn(n, model.spec.input_dim, generator=gen)
+    if model.spec.kind == "categorical":
+        actions = torch.randint(0, model.spec.action_dim, (n,), generator=gen)
+    else:
+        actions = torch.randn(n, model.spec.action_dim, generator=gen)
+    with torch.no_grad():
+        log_probs = model.policy.distribution(inputs).log_prob(actions)
+    if advantages is None:
+        advantages = torch.randn(n, generator=gen)
+    returns = torch.randn(n, generator=gen)
+    return RolloutBatch(inputs, actions, log_probs, advantages, returns, torch.zeros(n), torch.zeros(n, dtype=torch.bool))
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_ratio_one_gives_zero_policy_loss_kl_and_clipping(discrete: bool) -> None:
+    layout = HistoryLayout(obs_dim=3, action_dim=2, discrete=discrete, length=2)
+    model = _model(layout=layout)
+    batch = _batch(model)
+    loss, info = ppo_loss(model, batch, CONFIG)
+    # normalised advantages have mean 0, so -mean(1 * A_norm) = 0
+    assert info["loss/policy"] == pytest.approx(0.0, abs=1e-6)
+    assert info["policy/kl"] == pytest.approx(0.0, abs=1e-7)
+    assert info["policy/clip_fraction"] == 0.0
+    with torch.no_grad():
+        value_loss = (model.value(batch.inputs) - batch.returns).pow(2).mean().item()
+    assert info["loss/value"] == pytest.approx(value_loss, rel=1e-6)
+    assert loss.item() == pytest.approx(info["loss/policy"] + CONFIG.value_coef * value_loss, rel=1e-5, abs=1e-6)
+
+
+def test_ratio_one_without_normalisation_is_minus_mean_advantage() -> None:
+    config = PPOConfig(batch_steps=16, minibatches=2, hidden=(16,), normalize_advantages=False)
+    model = _model(config)
+    batch = _batch(model)
+    _, info = ppo_loss(model, batch, config)
+    assert info["loss/policy"] == pytest.approx(-batch.advantages.mean().item(), rel=1e-5)
+
+
+def _with(batch: RolloutBatch, **fields: torch.Tensor) -> RolloutBatch:
+    # not batch._replace: RolloutBatch overrides __len__ (samples), which NamedTuple._make trips on
+    return RolloutBatch(**{**batch._asdict(), **fields})
+
+
+def _shifted(batch: RolloutBatch, ratio: float, advantages: torch.Tensor) -> RolloutBatch:
+    return _with(batch, log_probs=batch.log_probs - math.log(ratio), advantages=advantages)
+
+
+def test_ratio_above_range_with_positive_advantages_is_clipped() -> None:
+    config = PPOConfig(batch_steps=16, minibatches=2, hidden=(16,), normalize_advantages=False, clip=0.2)
+    model = _model(config)
+    advantages = torch.linspace(0.5, 2.0, 16)
+    batch = _shifted(_batch(model), 2.0, advantages)
+    loss, info = ppo_loss(model, batch, config)
+    assert info["loss/policy"] == pytest.approx(-(1.2 * advantages).mean().item(), rel=1e-5)
+    assert info["policy/clip_fraction"] == 1.0
+    assert info["policy/kl"] == pytest.approx(1.0 - math.log(2.0), rel=1e-5)  # (r - 1) - log r at r = 2
+    # the clipped term is constant: no gradient reaches the policy
+    model.zero_grad()
+    loss.backward()
+    for param in model.policy.parameters():
+        assert param.grad is None or torch.count_nonzero(param.grad) == 0
+
+
+def test_ratio_above_range_with_negative_advantages_is_not_clipped() -> None:
+    config = PPOConfig(batch_steps=16, minibatches=2, hidden=(16,), normalize_advantages=False, clip=0.2)
+    model = _model(config)
+    advantages = -torch.linspace(0.5, 2.0, 16)
+    batch = _shifted(_batch(model), 2.0, advantages)
+    _, info = ppo_loss(model, batch, config)
+    assert info["loss/policy"] == pytest.approx(-(2.0 * advantages).mean().item(), rel=1e-5)  # pessimistic min
+
+
+def test_ratio_below_range_with_negative_advantages_is_clipped() -> None:
+    config = PPOConfig(batch_steps=16, minibatches=2, hidden=(16,), normalize_advantages=False, clip=0.2)
+    model = _model(config)
+    advantages = -torch.ones(16)
+    batch = _shifted(_batch(model), 0.5, advantages)
+    _, info = ppo_loss(model, batch, config)
+    assert info["loss/policy"] == pytest.approx(0.8, rel=1e-5)  # -(0.8 * -1)
+    assert info["policy/clip_fraction"] == 1.0
+
+
+def _signed_batch(model: ActorCritic) -> RolloutBatch:
+    """Action 0 is good (+1), action 1 is bad (-1); returns are fixed targets."""
+    batch = _batch(model, n=32, seed=3)
+    advantages = torch.where(batch.actions == 0, 1.0, -1.0)
+    return _with(batch, advantages=advantages)
+
+
+def test_update_raises_log_prob_of_positive_advantage_actions_and_lowers_loss() -> None:
+    model = _model()
+    optimizer = torch.optim.Adam(model.parameters(), lr=CONFIG.lr)
+    batch = _signed_batch(model)
+    loss_before, _ = ppo_loss(model, batch, CONFIG)
+    metrics = ppo_update(model, optimizer, batch, CONFIG, torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        new_log_probs = model.policy.distribution(batch.inputs).log_prob(batch.actions)
+        loss_after, _ = ppo_loss(model, batch, CONFIG)
+    good = batch.actions == 0
+    assert good.any()
+    assert not good.all()
+    change = new_log_probs - batch.log_probs
+    assert change[good].mean() > 0
+    assert change[~good].mean() < 0
+    assert loss_after.item() < loss_before.item()
+    assert set(metrics) == {"loss/policy", "loss/value", "policy/entropy", "policy/kl", "policy/clip_fraction"}
+    assert all(math.isfinite(v) for v in metrics.values())
+
+
+def _run_update(seed: int) -> tuple[dict[str, float], list[torch.Tensor]]:
+    model = _model(seed=0)
+    optimizer = torch.optim.Adam(model.parameters(), lr=CONFIG.lr)
+    metrics = ppo_update(model, optimizer, _signed_batch(model), CONFIG, torch.Generator().manual_seed(seed))
+    return metrics, [p.detach().clone() for p in model.parameters()]
+
+
+def test_update_is_deterministic_for_a_generator_seed() -> None:
+    metrics_a, params_a = _run_update(7)
+    metrics_b, params_b = _run_update(7)
+    assert metrics_a == metrics_b
+    for a, b in zip(params_a, params_b, strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    _, params_c = _run_update(8)  # another shuffle order gives other weights
+    assert any(not torch.equal(a, c) for a, c in zip(params_a, params_c, strict=True))
+
+
+def test_update_on_a_batch_smaller_than_minibatches() -> None:
+    """The learner's last batch can be a single short chunk (fewer rows than minibatches)."""
+    config = PPOConfig(batch_steps=16, minibatches=8, epochs=2, hidden=(16,))
+    model = _model(config)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    batch = _batch(model, n=3)
+    metrics = ppo_update(model, optimizer, batch, config, torch.Generator().manual_seed(0))
+    assert all(math.isfinite(v) for v in metrics.values())
+    assert all(torch.isfinite(p).all() for p in model.parameters())
