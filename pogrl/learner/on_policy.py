@@ -12,7 +12,7 @@ import torch
 from pogrl.actor.history import HistoryLayout
 from pogrl.learner.episodes import EpisodeTracker
 from pogrl.learner.networks import tensors_from_module
-from pogrl.learner.ppo import ActorCritic, PPOConfig, ppo_update
+from pogrl.learner.base import OnPolicyAlgorithm
 from pogrl.learner.rollout import assemble
 from pogrl.learner.views import View
 from pogrl.proto import PROTOCOL_MAJOR, PolicyWeights, ProtocolError, SampleReport, TrajectoryChunk
@@ -28,28 +28,25 @@ class Counters:
 
 
 class OnPolicyLearner:
-    """PPO on batches of chunks of the current policy version; pure logic, no bus."""
+    """An on-policy algorithm on batches of chunks of the current policy version; no bus."""
 
     def __init__(
         self,
         run_id: str,
         learner_id: str,
         layout: HistoryLayout,
-        config: PPOConfig,
+        algorithm: OnPolicyAlgorithm,
         target_samples: int,
         seed: int,
         discount: float | None = None,
         view: View = "acted",
     ) -> None:
-        torch.manual_seed(seed)
         self.run_id = run_id
         self.learner_id = learner_id
         self.layout = layout
-        self.config = config
+        self.algorithm = algorithm
         self.view = view
         self.target_samples = target_samples
-        self.model = ActorCritic(layout, config)
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, eps=1e-5)
         self.generator = torch.Generator().manual_seed(seed)
         self.counters = Counters()
         self.episodes = EpisodeTracker(discount=discount if discount is not None else 1.0)
@@ -64,7 +61,7 @@ class OnPolicyLearner:
 
     @property
     def batch_full(self) -> bool:
-        return self._batch_samples >= self.config.batch_steps
+        return self._batch_samples >= self.algorithm.batch_steps
 
     @property
     def accepting(self) -> bool:
@@ -95,12 +92,11 @@ class OnPolicyLearner:
         self.counters.dropped[reason] += 1
 
     def update(self) -> dict[str, float | None]:
-        """One PPO update on the collected batch; the policy version moves on by one."""
+        """One update on the collected batch; the policy version moves on by one."""
         started = time.perf_counter()
-        batch = assemble(
-            self._batch, self.layout, self.view, self.model.value, self.config.gamma, self.config.gae_lambda
-        )
-        diagnostics = ppo_update(self.model, self.optimizer, batch, self.config, self.generator)
+        algo = self.algorithm
+        batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda)
+        diagnostics = algo.update(batch, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1
         self.counters.policy_version += 1
@@ -128,8 +124,8 @@ class OnPolicyLearner:
             run_id=self.run_id,
             version=self.counters.policy_version,
             iteration=self.counters.iteration,
-            spec=self.model.spec,
-            tensors=tensors_from_module(self.model.policy),
+            spec=self.algorithm.policy.spec,
+            tensors=tensors_from_module(self.algorithm.policy),
         )
 
     def report(self) -> SampleReport:

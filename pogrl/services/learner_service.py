@@ -20,6 +20,7 @@ from pogrl.learner.artifacts import (
     write_json_atomic,
 )
 from pogrl.learner.on_policy import OnPolicyLearner
+from pogrl.learner.ppo import PPO
 from pogrl.learner.views import View
 from pogrl.proto import Command, Decoder, Keys, ProtocolError, TrajectoryChunk, encode
 from pogrl.scheduler import make_schedule
@@ -43,8 +44,9 @@ class LearnerService:
         task = make_task(config.task, config.mask)
         self.layout = task_layout(task, config.history_length)
         self.schedule = make_schedule(config.obs, config.steps, config.n_mix)
+        torch.manual_seed(config.seed)
         self.core = OnPolicyLearner(
-            config.run_id, process_id, self.layout, config.ppo, config.steps, config.seed,
+            config.run_id, process_id, self.layout, PPO(self.layout, config.ppo), config.steps, config.seed,
             discount=task.discount, view=_VIEWS[config.obs],
         )
         self.rejections = RejectionLog("learner")
@@ -131,7 +133,7 @@ class LearnerService:
 
     def _finish(self) -> None:
         if self.run_dir:
-            save_policy(self.run_dir / POLICY_FILE, self.core.model.policy, self.layout,
+            save_policy(self.run_dir / POLICY_FILE, self.core.algorithm.policy, self.layout,
                         self.core.counters.policy_version)
             write_json_atomic(self.run_dir / SUMMARY_FILE, self.summary())
         self.finished.set()

@@ -1,0 +1,37 @@
+"""The vocabulary of learners: what an on-policy algorithm must provide to the shared loop."""
+
+from __future__ import annotations
+
+from typing import Any, Protocol
+
+import torch
+
+from pogrl.learner.networks import PolicyNet
+from pogrl.learner.rollout import RolloutBatch
+
+
+class OnPolicyAlgorithm(Protocol):
+    """An algorithm that updates on a batch of fresh samples of its current policy.
+
+    The shared loop (`OnPolicyLearner`) collects `batch_steps` samples, computes advantages with
+    `values`, `gamma` and `gae_lambda`, calls `update`, then publishes `policy`.
+    """
+
+    policy: PolicyNet  # the acting policy; its state_dict is what actors receive
+    batch_steps: int
+    gamma: float
+    gae_lambda: float
+
+    def values(self, inputs: torch.Tensor) -> torch.Tensor:
+        """V(h) for [n, input_dim] histories, shape [n]."""
+        ...
+
+    def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
+        """One iteration's update; returns namespaced diagnostics (loss/..., policy/kl, ...)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume: networks, optimisers, algorithm state."""
+        ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
