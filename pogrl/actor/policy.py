@@ -24,6 +24,10 @@ class ActingPolicy:
     @torch.no_grad()
     def act(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sampled actions ([n] int64 or [n, a] float32, unclipped) and their log-probabilities."""
+        if self.net.spec.kind == "squashed_gaussian":  # tanh-squashed: already inside the bounds the net carries
+            noise = torch.randn((len(inputs), self.net.spec.action_dim), generator=self.generator)
+            squashed, log_prob = self.net.squashed_sample(torch.from_numpy(inputs), noise)
+            return squashed.numpy(), log_prob.numpy().astype(np.float32)
         dist = self.net.distribution(torch.from_numpy(inputs))
         if self.discrete:
             probs = dist.probs  # type: ignore[attr-defined]

@@ -7,11 +7,15 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 from torch import nn
-from torch.distributions import Categorical, Distribution, Independent, Normal
+from torch.distributions import Categorical, Distribution, Independent, Normal, TransformedDistribution
+from torch.distributions.transforms import AffineTransform, TanhTransform
+from torch.nn.functional import softplus
 
 from pogrl.proto import NDArray, PolicySpec
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU}
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # bounds of the squashed Gaussian's state-dependent log std (as SB3)
+_LOG2 = float(np.log(2.0))
 
 
 def mlp(in_dim: int, hidden: Sequence[int], activation: str, out_dim: int, out_gain: float) -> nn.Sequential:
@@ -31,17 +35,60 @@ def mlp(in_dim: int, hidden: Sequence[int], activation: str, out_dim: int, out_g
     return nn.Sequential(*layers)
 
 
+def tanh_log_det(pre_tanh: torch.Tensor) -> torch.Tensor:
+    """log |d tanh(u)/du| = log(1 - tanh(u)^2), elementwise, in the stable form 2 (log 2 - u - softplus(-2u))."""
+    return 2.0 * (_LOG2 - pre_tanh - softplus(-2.0 * pre_tanh))
+
+
 class PolicyNet(nn.Module):
-    """A categorical (logits) or diagonal Gaussian (mean, state-independent log std) policy."""
+    """A categorical (logits), diagonal Gaussian (mean, state-independent log std) or squashed Gaussian policy.
+
+    "squashed_gaussian" (SAC): the body outputs [mean, log std] (2 * action_dim, log std clamped to
+    [LOG_STD_MIN, LOG_STD_MAX]); an action is `tanh(u) * action_scale + action_bias` with
+    u ~ N(mean, std). `action_scale` and `action_bias` are buffers (default 1 and 0) set from the
+    environment's bounds by the learner; they travel with the weights, so actions are already inside
+    the bounds when the actor clips them.
+    """
+
+    action_scale: torch.Tensor
+    action_bias: torch.Tensor
 
     def __init__(self, spec: PolicySpec) -> None:
         super().__init__()
         self.spec = spec
-        self.body = mlp(spec.input_dim, spec.hidden, spec.activation, spec.action_dim, out_gain=0.01)
+        squashed = spec.kind == "squashed_gaussian"
+        out_dim = 2 * spec.action_dim if squashed else spec.action_dim
+        self.body = mlp(spec.input_dim, spec.hidden, spec.activation, out_dim, out_gain=0.01)
         if spec.kind == "gaussian":
             self.log_std = nn.Parameter(torch.zeros(spec.action_dim))
+        if squashed:
+            self.register_buffer("action_scale", torch.ones(spec.action_dim))
+            self.register_buffer("action_bias", torch.zeros(spec.action_dim))
+
+    def mean_log_std(self, inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Squashed Gaussian only: the pre-tanh mean and the clamped log std, each [n, action_dim]."""
+        mean, log_std = self.body(inputs).chunk(2, dim=-1)
+        return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def squashed_sample(self, inputs: torch.Tensor, noise: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Squashed Gaussian only: reparameterised actions from standard-normal `noise` and their log-probabilities.
+
+        log pi(a) = log N(u; mean, std) - sum_i [log(1 - tanh(u_i)^2) + log action_scale_i], computed
+        from u itself (no atanh of the action), so it is exact and differentiable in the parameters.
+        """
+        mean, log_std = self.mean_log_std(inputs)
+        pre_tanh = mean + noise * log_std.exp()
+        actions = torch.tanh(pre_tanh) * self.action_scale + self.action_bias
+        gaussian = -0.5 * noise.square() - log_std - 0.5 * float(np.log(2.0 * np.pi))
+        log_probs = (gaussian - tanh_log_det(pre_tanh) - self.action_scale.log()).sum(-1)
+        return actions, log_probs
 
     def distribution(self, inputs: torch.Tensor) -> Distribution:
+        if self.spec.kind == "squashed_gaussian":  # log_prob of given actions inverts tanh; training and acting
+            mean, log_std = self.mean_log_std(inputs)  # use squashed_sample (exact log-prob from u, no atanh)
+            squash = AffineTransform(self.action_bias, self.action_scale, cache_size=1)
+            transforms = [TanhTransform(cache_size=1), squash]
+            return Independent(TransformedDistribution(Normal(mean, log_std.exp()), transforms), 1)
         out = self.body(inputs)
         if self.spec.kind == "categorical":
             return Categorical(logits=out)

@@ -10,11 +10,11 @@ import numpy as np
 import torch
 
 from pogrl.actor.history import HistoryLayout
+from pogrl.learner.base import OnPolicyAlgorithm
 from pogrl.learner.episodes import EpisodeTracker
 from pogrl.learner.networks import tensors_from_module
-from pogrl.learner.base import OnPolicyAlgorithm
 from pogrl.learner.rollout import assemble
-from pogrl.learner.views import View
+from pogrl.learner.views import View, relabel_flags
 from pogrl.proto import PROTOCOL_MAJOR, PolicyWeights, ProtocolError, SampleReport, TrajectoryChunk
 
 
@@ -48,6 +48,7 @@ class OnPolicyLearner:
         self.view = view
         self.target_samples = target_samples
         self.generator = torch.Generator().manual_seed(seed)
+        self._rng = np.random.default_rng(seed)
         self.counters = Counters()
         self.episodes = EpisodeTracker(discount=discount if discount is not None else 1.0)
         self.reports_discounted = discount is not None
@@ -58,6 +59,10 @@ class OnPolicyLearner:
     @property
     def done(self) -> bool:
         return self.counters.accepted_samples >= self.target_samples and not self._batch
+
+    @property
+    def batch_samples(self) -> int:
+        return self._batch_samples
 
     @property
     def batch_full(self) -> bool:
@@ -91,11 +96,16 @@ class OnPolicyLearner:
         """Count a message the service could not decode."""
         self.counters.dropped[reason] += 1
 
-    def update(self) -> dict[str, float | None]:
-        """One update on the collected batch; the policy version moves on by one."""
+    def update(self, relabel_p: float | None = None) -> dict[str, float | None]:
+        """One update on the collected batch; the policy version moves on by one.
+
+        relabel_p: make exactly this share of the batch's samples partial first (the paper's
+        Algorithm 1; the actors then act on full views).
+        """
         started = time.perf_counter()
         algo = self.algorithm
-        batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda)
+        flags = None if relabel_p is None else relabel_flags(self._batch, relabel_p, self._rng)
+        batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags)
         diagnostics = algo.update(batch, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1
@@ -106,7 +116,7 @@ class OnPolicyLearner:
                 "iteration": self.counters.iteration,
                 "policy_version": self.counters.policy_version,
                 "global_samples": self.counters.accepted_samples,
-                "batch_samples": len(batch),
+                "batch_samples": batch.size,
                 "mix/partial_fraction": float(batch.partial.float().mean()),
                 "episodes": self.episodes.completed,
                 "return_last40": _nan_to_none(self.episodes.mean_return()),

@@ -23,16 +23,20 @@ class RolloutBatch(NamedTuple):
     values: torch.Tensor  # [n] value estimates at collection
     partial: torch.Tensor  # [n] bool: the sample's newest frame was partial
 
-    def __len__(self) -> int:
+    @property
+    def size(self) -> int:
+        """Number of samples (len() of a NamedTuple counts its fields)."""
         return len(self.log_probs)
 
     def subset(self, idx: torch.Tensor) -> RolloutBatch:
         return RolloutBatch(*(field[idx] for field in self))
 
 
-def segment_inputs(chunk: TrajectoryChunk, layout: HistoryLayout, view: View) -> tuple[np.ndarray, np.ndarray]:
+def segment_inputs(
+    chunk: TrajectoryChunk, layout: HistoryLayout, view: View, flags: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Histories of the chunk's new rows plus its bootstrap row, and the new rows' flags."""
-    obs, flags = chunk_view(chunk, view)
+    obs, flags = chunk_view(chunk, view, flags)
     first = chunk.first_step - chunk.n_context
     histories = layout.build(obs, flags, chunk.actions.to_numpy(), first)
     return histories[chunk.n_context :], flags[chunk.n_context : -1]
@@ -45,9 +49,14 @@ def assemble(
     value_fn: Callable[[torch.Tensor], torch.Tensor],
     gamma: float,
     lam: float,
+    flags: Sequence[np.ndarray] | None = None,
 ) -> RolloutBatch:
-    """One batch from chunks; values for every new row and bootstrap row in one forward pass."""
-    segments = [segment_inputs(chunk, layout, view) for chunk in chunks]
+    """One batch from chunks; values for every new row and bootstrap row in one forward pass.
+
+    `flags` (one array of rows+1 per chunk) overrides the view row by row, see `relabel_flags`.
+    """
+    overrides = flags if flags is not None else [None] * len(chunks)
+    segments = [segment_inputs(c, layout, view, f) for c, f in zip(chunks, overrides, strict=True)]
     all_inputs = torch.from_numpy(np.concatenate([inputs for inputs, _ in segments]))
     with torch.no_grad():
         all_values = value_fn(all_inputs).numpy().astype(np.float64)

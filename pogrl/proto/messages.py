@@ -126,7 +126,7 @@ class MixingState(_Message, frozen=True):
 class PolicySpec(msgspec.Struct, frozen=True):
     """What an actor needs to rebuild the policy network from its tensors."""
 
-    kind: Literal["categorical", "gaussian"]
+    kind: Literal["categorical", "gaussian", "squashed_gaussian"]  # squashed_gaussian: tanh, state-dependent std (SAC)
     input_dim: Annotated[int, msgspec.Meta(ge=1)]
     action_dim: Annotated[int, msgspec.Meta(ge=1)]  # number of actions, or action dimensions
     hidden: list[Annotated[int, msgspec.Meta(ge=1)]]

@@ -1,14 +1,30 @@
 """The global sample counter and the mixing schedules."""
 
 from pogrl.scheduler.core import SchedulerCore, SchedulerState
-from pogrl.scheduler.schedules import ConstantSchedule, LinearSchedule, ObsSetting, Schedule, make_schedule
+from pogrl.scheduler.schedules import (
+    ConstantSchedule,
+    CosineSchedule,
+    ExponentialSchedule,
+    LinearSchedule,
+    ObsSetting,
+    Schedule,
+    ScheduleKind,
+    StepSchedule,
+    TableSchedule,
+    make_schedule,
+)
 
 __all__ = [
     "ConstantSchedule",
+    "CosineSchedule",
+    "ExponentialSchedule",
     "LinearSchedule",
     "ObsSetting",
     "Schedule",
+    "ScheduleKind",
     "SchedulerCore",
     "SchedulerState",
+    "StepSchedule",
+    "TableSchedule",
     "make_schedule",
 ]

@@ -35,7 +35,7 @@ class SchedulerCore:
 
         The counter only moves forward: a late or reordered report never lowers it.
         """
-        if report.accepted_samples < self.state.global_samples:
+        if (report.accepted_samples, report.iteration) < (self.state.global_samples, self.state.iteration):
             return False
         new = replace(
             self.state,

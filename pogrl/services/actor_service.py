@@ -9,7 +9,6 @@ import torch
 
 from pogrl.actor.core import ActorCore, ActorSettings
 from pogrl.actor.policy import ActingPolicy
-from pogrl.actor.tasks import make_task
 from pogrl.proto import Command, Decoder, Keys, MixingState, PolicyWeights, ProtocolError, encode
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
@@ -36,7 +35,7 @@ class ActorService:
         self.seed = seed
         settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.history_length,
                                  config.chunk_rows, seed)
-        self.core = ActorCore(make_task(config.task, config.mask), settings)
+        self.core = ActorCore(config.make_task(), settings)
         self.rejections = RejectionLog(f"actor {process_id}")
         self.policy: ActingPolicy | None = None
         self.mixing: MixingState | None = None
@@ -53,6 +52,11 @@ class ActorService:
                 self.policy = ActingPolicy(weights, self.seed + weights.version)
             except ValueError as error:
                 self.rejections.add(ProtocolError("shape", str(error)))
+
+    def acting_p_partial(self, state: MixingState) -> float:
+        """Relabel mode acts on full views; the learner makes the batch partial."""
+        relabel = self.config.obs == "guided" and self.config.guided_mode == "relabel"
+        return 0.0 if relabel else state.p_partial
 
     def can_act(self) -> bool:
         state, policy = self.mixing, self.policy
@@ -103,7 +107,7 @@ class ActorService:
                     continue
                 assert self.policy is not None
                 assert self.mixing is not None
-                for chunk in self.core.step(self.policy, self.mixing.p_partial):
+                for chunk in self.core.step(self.policy, self.acting_p_partial(self.mixing)):
                     self.bus.publish(chunk_key, encode(chunk), reliable=True)
                 stats.maybe_publish(self.policy.version, self.core.env_steps,
                                     {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})

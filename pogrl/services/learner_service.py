@@ -10,7 +10,6 @@ from typing import Any
 import torch
 
 from pogrl.actor.core import task_layout
-from pogrl.actor.tasks import make_task
 from pogrl.learner.artifacts import (
     METRICS_FILE,
     POLICY_FILE,
@@ -23,7 +22,6 @@ from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.learner.ppo import PPO
 from pogrl.learner.views import View
 from pogrl.proto import Command, Decoder, Keys, ProtocolError, TrajectoryChunk, encode
-from pogrl.scheduler import make_schedule
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
@@ -41,9 +39,9 @@ class LearnerService:
         self.run_dir = run_dir
         self.process_id = process_id
         self.keys = Keys(config.run_id)
-        task = make_task(config.task, config.mask)
+        task = config.make_task()
         self.layout = task_layout(task, config.history_length)
-        self.schedule = make_schedule(config.obs, config.steps, config.n_mix)
+        self.schedule = config.make_schedule()
         torch.manual_seed(config.seed)
         self.core = OnPolicyLearner(
             config.run_id, process_id, self.layout, PPO(self.layout, config.ppo), config.steps, config.seed,
@@ -101,7 +99,10 @@ class LearnerService:
         self.bus.publish(self.keys.report, encode(self.core.report()), reliable=True)
 
     def _update(self) -> None:
-        metrics: dict[str, Any] = self.core.update()
+        relabel_p = None
+        if self.config.obs == "guided" and self.config.guided_mode == "relabel":
+            relabel_p = self.schedule.p_partial(self.core.counters.accepted_samples - self.core.batch_samples)
+        metrics: dict[str, Any] = self.core.update(relabel_p)
         metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
         metrics["time/wall_s"] = time.monotonic() - self._started
         self._weights = encode(self.core.weights())

@@ -6,7 +6,7 @@ import threading
 import time
 
 from pogrl.proto import Command, Decoder, Keys, ProtocolError, SampleReport, encode
-from pogrl.scheduler import SchedulerCore, make_schedule
+from pogrl.scheduler import SchedulerCore
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
@@ -18,7 +18,7 @@ class SchedulerService:
         self.config = config
         self.process_id = process_id
         self.keys = Keys(config.run_id)
-        self.core = SchedulerCore(config.run_id, config.steps, make_schedule(config.obs, config.steps, config.n_mix))
+        self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule())
         self.rejections = RejectionLog("scheduler")
 
     def run(self, stop: threading.Event) -> None:

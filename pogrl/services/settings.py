@@ -9,7 +9,9 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from pogrl.actor.tasks import Task, make_task
 from pogrl.learner.ppo import PPOConfig
+from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
 
@@ -29,19 +31,31 @@ class BusSettings(_Frozen):
     @classmethod
     def _endpoints(cls, values: list[str]) -> list[str]:
         for value in values:
-            if not _ENDPOINT.match(value):
+            if not _ENDPOINT.fullmatch(value):
                 raise ValueError(f"{value!r} is not a Zenoh endpoint like tcp/127.0.0.1:7447")
         return values
+
+
+class ScheduleSettings(_Frozen):
+    kind: ScheduleKind = "linear"  # shape of p_partial over the mixing phase (the paper: linear)
+    levels: int = Field(4, ge=1)  # step: number of stairs
+    rate: float = 5.0  # exponential: curvature (positive stays full-heavy for longer)
+    table: list[tuple[int, float]] = []  # table: (samples, p_partial) points, linear in between
 
 
 class RunConfig(_Frozen):
     run_id: str = Field("run", pattern=r"^[A-Za-z0-9_.\-]{1,64}$")  # names every key of the run
     task: str = "cartpole"  # task id: cartpole, gym:<id>, ... (see docs)
     mask: str | None = None  # dims zeroed in the partial view, e.g. "1,3" or "2-6"
+    observation: list[dict[str, Any]] | None = None  # observation spec (stages), replaces the task's own
+    task_options: dict[str, Any] = {}  # the task's own options (e.g. RockSample max_steps), validated by it
     algo: Literal["ppo"] = "ppo"
     obs: Literal["full", "partial", "guided"] = "guided"  # which view is acted on and trained
     steps: int = Field(100_000, ge=1)  # sample budget of the run
     n_mix: int | None = Field(None, ge=1)  # guided: samples until p_partial reaches 1 (default steps/2)
+    schedule: ScheduleSettings = ScheduleSettings()
+    guided_mode: Literal["act", "relabel"] = "act"  # on-policy guided: act on the drawn view, or act
+    # full and make the batch's share of partial samples exact before the update (Algorithm 1)
     actors: int = Field(2, ge=0)  # actor processes
     envs_per_actor: int = Field(4, ge=1)  # environments each actor steps together
     history_length: int = Field(4, ge=1)  # frames in the policy input
@@ -57,7 +71,23 @@ class RunConfig(_Frozen):
     def _check(self) -> RunConfig:
         if self.n_mix is not None and self.obs != "guided":
             raise ValueError("n_mix only applies with obs: guided")
+        try:
+            self.make_schedule()
+        except ValueError as error:
+            raise ValueError(f"schedule: {error}") from error
+        try:
+            self.make_task()
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"task {self.task!r}: {error}") from error
         return self
+
+    def make_schedule(self) -> Schedule:
+        s = self.schedule
+        return make_schedule(self.obs, self.steps, self.n_mix, s.kind, s.levels, s.rate, s.table)
+
+    def make_task(self) -> Task:
+        """The run's task, with its observation spec and options applied."""
+        return make_task(self.task, self.mask, observation=self.observation, **self.task_options)
 
 
 class ConfigError(ValueError):

@@ -6,9 +6,9 @@ import pytest
 from pogrl.actor.core import ActorCore, ActorSettings
 from pogrl.actor.policy import ActingPolicy
 from pogrl.actor.tasks import make_task
+from pogrl.learner.networks import tensors_from_module
 from pogrl.learner.ppo import ActorCritic, PPOConfig
 from pogrl.learner.rollout import segment_inputs
-from pogrl.learner.networks import tensors_from_module
 from pogrl.proto import PROTOCOL_MAJOR, PolicyWeights, TrajectoryChunk
 
 
@@ -120,7 +120,8 @@ def test_a_new_policy_version_flushes_rows_of_the_old_one() -> None:
     later = actor.flush()
     old_rows = sum(c.n_new for c in pending + flushed if c.policy_version == 0)
     assert old_rows == 3 * 3  # every row acted by version 0 is sent tagged 0
-    assert later and all(c.policy_version == 1 for c in later)
+    assert later
+    assert all(c.policy_version == 1 for c in later)
     assert sum(c.n_new for c in later) == 3  # the one step acted by version 1
 
 

@@ -14,48 +14,44 @@ def pogrl_command(*args: str) -> list[str]:
     return [sys.executable, "-m", "pogrl.services.cli", *args]
 
 
+def _status(pid: int | str) -> dict[str, str]:
+    """Fields of /proc/PID/status; empty when the process is gone."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return {}
+    return {key: value.strip() for key, _, value in (line.partition(":") for line in lines)}
+
+
+def _running(status: dict[str, str]) -> bool:
+    return bool(status) and not status.get("State", "").startswith("Z")
+
+
+def _pids() -> list[int]:
+    return [int(entry.name) for entry in Path("/proc").iterdir() if entry.name.isdigit()]
+
+
 def processes_mentioning(text: str) -> list[int]:
     """PIDs of live processes whose command line contains `text` (this test process excluded)."""
     found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
+    for pid in _pids():
         try:
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            state = next((line for line in (entry / "status").read_text().splitlines() if line.startswith("State:")), "")
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
         except OSError:
             continue
-        if text in cmdline and "zombie" not in state:
-            found.append(int(entry.name))
+        if pid != os.getpid() and text in cmdline and _running(_status(pid)):
+            found.append(pid)
     return found
 
 
 def children_of(pid: int) -> list[int]:
     """PIDs of the live direct children of `pid`."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            status = dict(line.split(":\t", 1) for line in (entry / "status").read_text().splitlines() if ":\t" in line)
-        except OSError:
-            continue
-        if status.get("PPid", "").strip() == str(pid) and not status.get("State", "").startswith("Z"):
-            found.append(int(entry.name))
-    return found
+    return [child for child in _pids() if (s := _status(child)).get("PPid") == str(pid) and _running(s)]
 
 
 def alive(pids: list[int]) -> list[int]:
     """The PIDs of `pids` that still run (zombies count as gone)."""
-    result = []
-    for pid in pids:
-        try:
-            state = next(line for line in Path(f"/proc/{pid}/status").read_text().splitlines() if line.startswith("State:"))
-        except (OSError, StopIteration):
-            continue
-        if "Z" not in state.split()[1]:
-            result.append(pid)
-    return result
+    return [pid for pid in pids if _running(_status(pid))]
 
 
 def wait_for(condition: Callable[[], bool], timeout: float, what: str, process: subprocess.Popen[bytes] | None = None,

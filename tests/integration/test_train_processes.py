@@ -28,7 +28,7 @@ def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
     assert result.returncode == 0, result.stderr.decode()[-3000:]
     summary = json.loads((run_dir / "summary.json").read_text())
     print("summary:", json.dumps(summary, sort_keys=True))
-    assert SUMMARY_FIELDS <= set(summary)
+    assert set(summary) >= SUMMARY_FIELDS
     assert summary["global_samples"] >= 100_000
     assert summary["p_partial_final"] == 1.0
     assert summary["iterations"] == summary["policy_version"] >= 100_000 // 2048 - 2
@@ -36,8 +36,10 @@ def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
     lines = (run_dir / "metrics.jsonl").read_text().splitlines()
     assert len(lines) == summary["iterations"]
     p_partial = [json.loads(line)["mix/p_partial"] for line in lines]
-    assert p_partial == sorted(p_partial) and p_partial[-1] == 1.0
-    assert (run_dir / "policy.pt").exists() and (run_dir / "config.yaml").exists()
+    assert p_partial == sorted(p_partial)
+    assert p_partial[-1] == 1.0
+    assert (run_dir / "policy.pt").exists()
+    assert (run_dir / "config.yaml").exists()
     assert processes_mentioning(str(run_dir)) == []
 
 

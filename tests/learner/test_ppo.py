@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import copy
 import math
 
 import pytest
 import torch
 
 from pogrl.actor.history import HistoryLayout
-from pogrl.learner.ppo import ActorCritic, PPOConfig, ppo_loss, ppo_update
+from pogrl.learner.ppo import PPO, ActorCritic, PPOConfig, ppo_loss, ppo_update
 from pogrl.learner.rollout import RolloutBatch
 
 LAYOUT = HistoryLayout(obs_dim=3, action_dim=2, discrete=True, length=2)
@@ -33,7 +34,8 @@ def _batch(model: ActorCritic, n: int = 16, seed: int = 0, advantages: torch.Ten
     if advantages is None:
         advantages = torch.randn(n, generator=gen)
     returns = torch.randn(n, generator=gen)
-    return RolloutBatch(inputs, actions, log_probs, advantages, returns, torch.zeros(n), torch.zeros(n, dtype=torch.bool))
+    values, partial = torch.zeros(n), torch.zeros(n, dtype=torch.bool)
+    return RolloutBatch(inputs, actions, log_probs, advantages, returns, values, partial)
 
 
 @pytest.mark.parametrize("discrete", [True, False])
@@ -157,3 +159,19 @@ def test_update_on_a_batch_smaller_than_minibatches() -> None:
     metrics = ppo_update(model, optimizer, batch, config, torch.Generator().manual_seed(0))
     assert all(math.isfinite(v) for v in metrics.values())
     assert all(torch.isfinite(p).all() for p in model.parameters())
+
+
+def test_ppo_agent_state_dict_round_trip() -> None:
+    torch.manual_seed(0)
+    source = PPO(LAYOUT, CONFIG)
+    batch = _signed_batch(source.model)
+    source.update(batch, torch.Generator().manual_seed(0))
+    torch.manual_seed(1)
+    target = PPO(LAYOUT, CONFIG)
+    target.load_state_dict(copy.deepcopy(source.state_dict()))  # as if saved and loaded: no shared storage
+    with torch.no_grad():
+        torch.testing.assert_close(target.values(batch.inputs), source.values(batch.inputs), rtol=0, atol=0)
+    # the optimiser state travels too: the next update is the same on both
+    a = source.update(batch, torch.Generator().manual_seed(5))
+    b = target.update(batch, torch.Generator().manual_seed(5))
+    assert a == b

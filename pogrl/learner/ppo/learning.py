@@ -44,7 +44,7 @@ def ppo_update(
     generator: torch.Generator,
 ) -> dict[str, float]:
     """Epochs of shuffled minibatches; returns the mean of each diagnostic over the last epoch."""
-    n = len(batch)
+    n = batch.size
     minibatches = max(1, min(config.minibatches, n))  # a last batch may hold fewer samples than minibatches
     size = max(1, n // minibatches)
     last_epoch: list[dict[str, float]] = []

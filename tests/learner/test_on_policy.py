@@ -1,0 +1,250 @@
+"""Rollout batches from adder chunks, and the OnPolicyLearner's counting and versioning."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.gae import gae
+from pogrl.learner.networks import PolicyNet, load_tensors
+from pogrl.learner.on_policy import OnPolicyLearner
+from pogrl.learner.ppo import PPO, PPOConfig
+from pogrl.learner.rollout import assemble
+from pogrl.learner.views import View
+from pogrl.proto import PROTOCOL_MAJOR, ProtocolError
+
+LENGTH = 3
+LAYOUT = HistoryLayout(obs_dim=3, action_dim=2, discrete=True, length=LENGTH)
+GAMMA, LAM = 0.9, 0.8
+
+
+def value_fn(inputs: torch.Tensor) -> torch.Tensor:
+    """A fixed value function of the whole history (any NaN frame would poison it)."""
+    weights = torch.linspace(-1.0, 1.0, inputs.shape[1])
+    return inputs @ weights
+
+
+def _view(episode: Any, view: View) -> tuple[np.ndarray, np.ndarray]:
+    if view == "full":
+        return episode.full, np.zeros(len(episode.full), bool)
+    if view == "partial":
+        return episode.partial, np.ones(len(episode.full), bool)
+    return np.where(episode.flags[:, None], episode.partial, episode.full), episode.flags
+
+
+# --- rollout.assemble -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("end", ["terminated", "truncated", "cut"])
+@pytest.mark.parametrize("view", ["acted", "full", "partial"])
+def test_assemble_matches_the_uncut_episode(make_episode: Callable[..., Any], end: str, view: View) -> None:
+    episode = make_episode(10, end=end, context=LENGTH, max_rows=4)
+    chunks = episode.chunks
+    assert [c.n_new for c in chunks] == [4, 4, 2]
+    assert [c.n_context for c in chunks] == [0, LENGTH, LENGTH]  # later chunks repeat the last rows
+    batch = assemble(chunks, LAYOUT, view, value_fn, GAMMA, LAM)
+
+    assert batch.size == 10  # exactly the new rows, context rows never repeated
+    torch.testing.assert_close(batch.actions, torch.from_numpy(episode.actions))
+    torch.testing.assert_close(batch.log_probs, torch.from_numpy(episode.log_probs))
+    obs, flags = _view(episode, view)
+    histories = LAYOUT.build(obs, flags, episode.actions, 0)  # [11, input_dim] of the uncut episode
+    assert torch.isfinite(batch.inputs).all()
+    np.testing.assert_array_equal(batch.inputs.numpy(), histories[:10])
+    np.testing.assert_array_equal(batch.partial.numpy(), flags[:10])
+
+    values = value_fn(torch.from_numpy(histories)).numpy().astype(np.float64)
+    np.testing.assert_allclose(batch.values.numpy(), values[:10], rtol=1e-6, atol=1e-6)
+    expected_adv, expected_ret = [], []
+    for start, stop in [(0, 4), (4, 8), (8, 10)]:
+        terminated = end == "terminated" and stop == 10
+        adv, ret = gae(episode.rewards[start:stop].astype(np.float64), values[start:stop], values[stop],
+                       terminated, GAMMA, LAM)
+        expected_adv.append(adv)
+        expected_ret.append(ret)
+    np.testing.assert_allclose(batch.advantages.numpy(), np.concatenate(expected_adv), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(batch.returns.numpy(), np.concatenate(expected_ret), rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("end", ["terminated", "truncated"])
+def test_assemble_with_lambda_zero_equals_whole_episode_td_errors(make_episode: Callable[..., Any],
+                                                                 end: str) -> None:
+    """With lambda 0 the cut points are invisible: each cut bootstraps with the next row's value."""
+    episode = make_episode(9, end=end, context=LENGTH, max_rows=2)
+    batch = assemble(episode.chunks, LAYOUT, "acted", value_fn, GAMMA, 0.0)
+    obs, flags = _view(episode, "acted")
+    values = value_fn(torch.from_numpy(LAYOUT.build(obs, flags, episode.actions, 0))).numpy().astype(np.float64)
+    adv, _ = gae(episode.rewards.astype(np.float64), values[:-1], values[-1], end == "terminated", GAMMA, 0.0)
+    np.testing.assert_allclose(batch.advantages.numpy(), adv, rtol=1e-5, atol=1e-5)
+
+
+def test_assemble_keeps_chunk_order_across_episodes(make_episode: Callable[..., Any]) -> None:
+    a = make_episode(5, seed=1, actor_id="actor-a", max_rows=3)
+    b = make_episode(2, seed=2, actor_id="actor-b", end="truncated")
+    chunks = [a.chunks[0], b.chunks[0], a.chunks[1]]
+    batch = assemble(chunks, LAYOUT, "full", value_fn, GAMMA, LAM)
+    expected = np.concatenate([a.actions[:3], b.actions, a.actions[3:]])
+    np.testing.assert_array_equal(batch.actions.numpy(), expected)
+    assert batch.size == 7
+
+
+# --- OnPolicyLearner --------------------------------------------------------------------------------
+
+CONFIG = PPOConfig(batch_steps=8, minibatches=2, epochs=1, hidden=(8,))
+
+
+def _learner(target: int = 16, discount: float | None = None, config: PPOConfig = CONFIG) -> OnPolicyLearner:
+    torch.manual_seed(0)
+    algorithm = PPO(LAYOUT, config)
+    return OnPolicyLearner("run", "learner", LAYOUT, algorithm, target_samples=target, seed=0, discount=discount)
+
+
+def test_accepted_samples_are_the_new_rows(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    episode = make_episode(7, max_rows=3)
+    for chunk in episode.chunks:
+        learner.ingest(chunk)
+    assert [c.n_new for c in episode.chunks] == [3, 3, 1]
+    assert learner.counters.accepted_samples == 7
+    assert not learner.batch_full
+    assert learner.accepting
+
+
+def test_duplicate_is_rejected_counted_and_not_double_counted(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    episode = make_episode(6, max_rows=3, rewards=np.ones(6))
+    learner.ingest(episode.chunks[0])
+    with pytest.raises(ProtocolError) as info:
+        learner.ingest(episode.chunks[0])
+    assert info.value.reason == "duplicate"
+    learner.ingest(episode.chunks[1])
+    assert learner.counters.duplicates == 1
+    assert learner.counters.accepted_samples == 6
+    assert learner.episodes.completed == 1
+    assert learner.episodes.mean_return() == pytest.approx(6.0)  # the duplicate's rewards not added twice
+    assert learner.report().duplicates == 1
+
+
+def test_same_seq_from_another_actor_is_not_a_duplicate(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    learner.ingest(make_episode(2, actor_id="actor-a").chunks[0])
+    learner.ingest(make_episode(2, actor_id="actor-b").chunks[0])
+    assert learner.counters.accepted_samples == 4
+    assert learner.counters.duplicates == 0
+
+
+def test_other_policy_version_is_stale(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    with pytest.raises(ProtocolError) as info:
+        learner.ingest(make_episode(3, policy_version=1, rewards=[1, 1, 1]).chunks[0])
+    assert info.value.reason == "stale"
+    assert learner.counters.dropped["stale"] == 1
+    assert learner.counters.accepted_samples == 0
+    assert learner.episodes.completed == 1  # the episode happened, even if not trained on
+    assert learner.report().dropped == {"stale": 1}
+
+
+def test_batch_full_update_and_done(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=16)
+    assert learner.accepting
+    assert not learner.done
+    learner.ingest(make_episode(4, seed=1, seq=0, episode_id=0).chunks[0])
+    assert not learner.batch_full
+    learner.ingest(make_episode(5, seed=2, seq=1, episode_id=1, max_rows=5).chunks[0])
+    assert learner.batch_full  # 9 >= 8: whole chunks, so a batch may overshoot
+    assert not learner.accepting
+    assert not learner.done
+    with pytest.raises(ProtocolError) as info:  # full batch: a new chunk would be stale
+        learner.ingest(make_episode(2, seed=3, seq=2, episode_id=2).chunks[0])
+    assert info.value.reason == "stale"
+    assert learner.counters.accepted_samples == 9
+
+    metrics = learner.update()
+    assert learner.counters.iteration == 1
+    assert learner.counters.policy_version == 1
+    assert metrics["iteration"] == 1
+    assert metrics["policy_version"] == 1
+    assert metrics["batch_samples"] == 9
+    assert metrics["global_samples"] == 9
+    assert learner.weights().version == 1
+    assert learner.weights().iteration == 1
+    assert learner.accepting
+    assert not learner.batch_full
+
+    with pytest.raises(ProtocolError):  # the old version is stale now
+        learner.ingest(make_episode(2, seed=4, seq=3, episode_id=3, policy_version=0).chunks[0])
+    learner.ingest(make_episode(8, seed=5, seq=4, episode_id=4, policy_version=1, max_rows=8).chunks[0])
+    assert learner.counters.accepted_samples == 17
+    assert not learner.accepting
+    assert not learner.done  # the budget is reached but the batch is not trained yet
+    learner.update()
+    assert learner.done
+    assert not learner.accepting
+    assert learner.counters.policy_version == 2
+    assert learner.report().done
+
+
+def test_last_batch_smaller_than_minibatches_updates(make_episode: Callable[..., Any]) -> None:
+    """The budget can be reached by a 1-row chunk: the final update must still work."""
+    config = PPOConfig(batch_steps=8, minibatches=4, epochs=1, hidden=(8,))
+    learner = _learner(target=9, config=config)
+    learner.ingest(make_episode(8, seed=1, seq=0, max_rows=8).chunks[0])
+    learner.update()
+    learner.ingest(make_episode(1, seed=2, seq=1, episode_id=1, policy_version=1).chunks[0])
+    assert not learner.accepting
+    metrics = learner.update()
+    assert metrics["batch_samples"] == 1
+    assert learner.done
+    assert all(torch.isfinite(p).all() for p in learner.algorithm.model.parameters())
+
+
+def test_weights_load_into_a_fresh_policy(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    learner.ingest(make_episode(8, max_rows=8).chunks[0])
+    learner.update()
+    weights = learner.weights()
+    assert weights.v == PROTOCOL_MAJOR
+    assert weights.spec == learner.algorithm.policy.spec
+    policy = PolicyNet(weights.spec)
+    load_tensors(policy, weights.tensors)
+    inputs = torch.randn(5, LAYOUT.input_dim)
+    with torch.no_grad():
+        torch.testing.assert_close(policy.distribution(inputs).logits,
+                                   learner.algorithm.policy.distribution(inputs).logits)
+
+
+def test_report_fields(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    report = learner.report()
+    assert (report.run_id, report.learner_id) == ("run", "learner")
+    assert (report.accepted_samples, report.iteration, report.policy_version) == (0, 0, 0)
+    assert report.accepting
+    assert not report.done
+    assert report.episodes == 0
+    assert report.return_last40 is None
+    assert report.dropped == {}
+    assert report.duplicates == 0
+    learner.ingest(make_episode(3, rewards=[1, 2, 3]).chunks[0])
+    learner.ingest(make_episode(2, rewards=[5, 5], seq=1, episode_id=1).chunks[0])
+    report = learner.report()
+    assert report.accepted_samples == 5
+    assert report.episodes == 2
+    assert report.return_last40 == pytest.approx(8.0)
+
+
+def test_episode_return_counted_once_across_chunks(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100, discount=0.5)
+    episode = make_episode(7, max_rows=3, rewards=[1, 1, 1, 1, 1, 1, 1])
+    for chunk in episode.chunks[:-1]:
+        learner.ingest(chunk)
+        assert learner.episodes.completed == 0
+    learner.ingest(episode.chunks[-1])
+    assert learner.episodes.completed == 1
+    assert learner.episodes.mean_return() == pytest.approx(7.0)
+    assert learner.episodes.mean_discounted_return() == pytest.approx(sum(0.5**t for t in range(7)))
+    assert learner.reports_discounted

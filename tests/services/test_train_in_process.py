@@ -1,0 +1,58 @@
+"""The whole run on threads over the in-memory bus: every task id, every observation setting."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from pogrl.services.launcher import train_in_process
+from pogrl.services.settings import build_config
+
+TASKS = [
+    "cartpole", "gym:Pendulum-v1", "rocksample-4-4", "rocksample-5-7", "rocksample-7-8", "lunarlander-pomdp",
+    "noisy-lunarlander", "halfcheetah", "hopper", "inverted-double-pendulum", "reacher", "swimmer", "walker2d",
+]
+TINY_PPO = {"batch_steps": 64, "minibatches": 2, "epochs": 1}
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_task_trains_end_to_end(task: str, tmp_path: Path) -> None:
+    config = build_config({"task": task, "steps": 200, "actors": 1, "envs_per_actor": 2, "chunk_rows": 16,
+                           "ppo": TINY_PPO, "mixing_interval_s": 0.05})
+    summary = train_in_process(config, tmp_path)
+    assert summary["global_samples"] >= 200
+    assert summary["iterations"] == summary["policy_version"] >= 3
+    assert (tmp_path / "policy.pt").exists()
+    if task.startswith("rocksample"):
+        assert "discounted_return_last40" in summary
+
+
+@pytest.mark.parametrize(("obs", "first", "last"), [("full", 0.0, 0.0), ("partial", 1.0, 1.0), ("guided", 0.0, 1.0)])
+def test_observation_settings_drive_the_acted_view(obs: str, first: float, last: float, tmp_path: Path) -> None:
+    config = build_config({"task": "cartpole", "mask": "1,3", "obs": obs, "steps": 1024, "actors": 2,
+                           "envs_per_actor": 2, "chunk_rows": 16, "ppo": {**TINY_PPO, "batch_steps": 128},
+                           "mixing_interval_s": 0.05})
+    summary = train_in_process(config, tmp_path)
+    records = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    fractions = [r["mix/partial_fraction"] for r in records]
+    assert summary["p_partial_final"] == last
+    if obs == "guided":
+        assert fractions[0] < 0.5 < fractions[-1]  # the share of partial samples grows over the run
+        assert records[-1]["mix/p_partial"] == 1.0
+    else:
+        assert all(f == first for f in fractions)
+
+
+def test_relabel_mode_acts_full_and_makes_each_batch_exactly_mixed(tmp_path: Path) -> None:
+    config = build_config({"task": "cartpole", "mask": "1,3", "obs": "guided", "guided_mode": "relabel",
+                           "steps": 1024, "actors": 1, "envs_per_actor": 2, "chunk_rows": 16,
+                           "ppo": {**TINY_PPO, "batch_steps": 128}, "mixing_interval_s": 0.05})
+    train_in_process(config, tmp_path)
+    records = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    schedule = config.make_schedule()
+    for record in records:
+        n = record["batch_samples"]
+        p = schedule.p_partial(record["global_samples"] - n)
+        assert record["mix/partial_fraction"] == pytest.approx(round(n * p) / n)
