@@ -23,6 +23,7 @@ class ActorSettings:
     history_length: int = 4  # frames in the policy input
     chunk_rows: int = 64  # new rows after which a chunk is sent even if the episode goes on
     seed: int = 0  # seeds environments, view draws and action sampling
+    id_base: int = 0  # first chunk seq and episode id; a restarted actor must start above its predecessor
 
 
 def layout_for(env: gym.Env, obs_dim: int, history_length: int) -> HistoryLayout:
@@ -66,8 +67,8 @@ class ActorCore:
             for i in range(settings.num_envs)
         ]
         self.env_steps = 0
-        self._seq = 0
-        self._episodes = 0
+        self._seq = settings.id_base
+        self._episodes = settings.id_base
         self._p_partial = 0.0
         self._version = 0  # policy version of the unsent rows
         self._acted = np.zeros(settings.num_envs, dtype=bool)

@@ -49,3 +49,12 @@ class MetricsWriter:
     def write(self, record: dict[str, Any]) -> None:
         with self.path.open("a") as handle:
             handle.write(json.dumps(record, sort_keys=True) + "\n")
+
+    def truncate_after(self, iteration: int) -> None:
+        """Drop records of iterations after `iteration` (written before a crash, then redone)."""
+        if not self.path.exists():
+            return
+        kept = [line for line in self.path.read_text().splitlines() if json.loads(line)["iteration"] <= iteration]
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text("".join(line + "\n" for line in kept))
+        os.replace(tmp, self.path)

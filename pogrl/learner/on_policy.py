@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -127,6 +128,39 @@ class OnPolicyLearner:
             }
         )
         return metrics
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resumed learner needs; the batch in progress is not kept (its samples are
+        not counted as accepted either, so the global counter stays exact)."""
+        counters = self.counters
+        return {
+            "algorithm": self.algorithm.state_dict(),
+            "counters": {
+                "accepted_samples": counters.accepted_samples - self._batch_samples,
+                "iteration": counters.iteration,
+                "policy_version": counters.policy_version,
+                "duplicates": counters.duplicates,
+                "dropped": dict(counters.dropped),
+            },
+            "episodes": {"window": list(self.episodes.window), "completed": self.episodes.completed},
+            "seen": {actor: sorted(seqs) for actor, seqs in self._seen.items()},
+            "rng": {"torch": self.generator.get_state(), "numpy": self._rng.bit_generator.state,
+                    "torch_global": torch.get_rng_state()},
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.algorithm.load_state_dict(state["algorithm"])
+        c = state["counters"]
+        self.counters = Counters(c["accepted_samples"], c["iteration"], c["policy_version"], c["duplicates"],
+                                 Counter(c["dropped"]))
+        self.episodes.window.clear()
+        self.episodes.window.extend(state["episodes"]["window"])
+        self.episodes.completed = state["episodes"]["completed"]
+        self._seen = {actor: set(seqs) for actor, seqs in state["seen"].items()}
+        self.generator.set_state(state["rng"]["torch"])
+        self._rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch_global"])
+        self._batch, self._batch_samples = [], 0
 
     def weights(self) -> PolicyWeights:
         return PolicyWeights(

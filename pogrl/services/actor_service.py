@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 
 import torch
 
@@ -17,6 +18,13 @@ from pogrl.services.worker import RejectionLog, StatsPublisher
 log = logging.getLogger("pogrl")
 IDLE_WAIT_S = 0.2
 WEIGHTS_QUERY_TIMEOUT_S = 2.0
+
+
+def incarnation_base() -> int:
+    """Microseconds since the epoch: chunk seqs and episode ids of a restarted actor start above any
+    its predecessor used (it would need more than a million chunks a second to catch up), so the
+    learner's (actor, seq) duplicate check holds across restarts."""
+    return time.time_ns() // 1_000
 
 
 def actor_seed(run_seed: int, actor_index: int) -> int:
@@ -34,7 +42,7 @@ class ActorService:
         seed = actor_seed(config.seed, actor_index)
         self.seed = seed
         settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.history_length,
-                                 config.chunk_rows, seed)
+                                 config.chunk_rows, seed, id_base=incarnation_base())
         self.core = ActorCore(config.make_task(), settings)
         self.rejections = RejectionLog(f"actor {process_id}")
         self.policy: ActingPolicy | None = None

@@ -63,17 +63,24 @@ def train(
     n_mix: Annotated[int | None, typer.Option(help="Guided: samples until p_partial is 1.")] = None,
     run_dir: Annotated[Path, typer.Option(help="Where config, metrics, policy and summary go.")] = Path("runs/latest"),
     config: ConfigOpt = None,
+    resume: Annotated[Path | None, typer.Option(help="Continue the run in this directory from its checkpoint.")] = None,
     in_process: Annotated[bool, typer.Option(help="All services on threads in this process.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Train on this machine: a router, the scheduler, the learner and K actors."""
-    from pogrl.services.launcher import RunFailedError, train_in_process, train_processes
+    from pogrl.services.launcher import RunFailedError, resume_config, train_in_process, train_processes
 
-    run_config = _config(config, task=task, algo=algo, obs=obs, steps=steps, actors=actors, seed=seed,
-                         mask=mask, n_mix=n_mix)
     runner = train_in_process if in_process else train_processes
     try:
-        summary = runner(run_config, run_dir, progress=progress)
+        if resume is not None:
+            run_config, run_dir = resume_config(resume, steps=steps, actors=actors), resume
+        else:
+            run_config = _config(config, task=task, algo=algo, obs=obs, steps=steps, actors=actors, seed=seed,
+                                 mask=mask, n_mix=n_mix)
+        summary = runner(run_config, run_dir, progress=progress, resume=resume is not None)
+    except ConfigError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(2) from error
     except KeyboardInterrupt:
         typer.echo("interrupted; all services stopped", err=True)
         raise typer.Exit(130) from None
@@ -113,6 +120,7 @@ def learner(
     config: ConfigOpt = None,
     connect: ConnectOpt = None,
     run_dir: Annotated[Path | None, typer.Option(help="Where metrics, policy and summary go.")] = None,
+    resume: Annotated[bool, typer.Option(help="Start from RUN_DIR's checkpoint.")] = False,
     parent_pid: ParentOpt = None,
 ) -> None:
     """The learner: trains on chunks, publishes weights."""
@@ -122,7 +130,7 @@ def learner(
     if run_dir:
         run_dir.mkdir(parents=True, exist_ok=True)
     _serve(_bus_settings(run_config, connect), parent_pid,
-           lambda bus, stop: LearnerService(bus, run_config, run_dir).run(stop))
+           lambda bus, stop: LearnerService(bus, run_config, run_dir, resume=resume).run(stop))
 
 
 @app.command()

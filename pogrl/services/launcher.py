@@ -10,7 +10,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pogrl.actor.core import task_layout
 from pogrl.learner.artifacts import SUMMARY_FILE, write_json_atomic
+from pogrl.learner.checkpoint import CHECKPOINT_FILE
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, MixingState, ProtocolError, SampleReport, encode
 from pogrl.services.actor_service import ActorService
 from pogrl.services.bus import Bus, MemoryBus, MemoryHub
@@ -18,7 +20,7 @@ from pogrl.services.learner_service import LearnerService
 from pogrl.services.processes import ProcessGroup
 from pogrl.services.progress import Progress
 from pogrl.services.scheduler_service import SchedulerService
-from pogrl.services.settings import BusSettings, RunConfig, dump_config
+from pogrl.services.settings import BusSettings, RunConfig, dump_config, load_config
 from pogrl.services.zenoh_bus import ZenohBus
 
 CONFIG_FILE = "config.yaml"
@@ -68,6 +70,22 @@ class Watch:
         return self.report is not None and self.report.done
 
 
+def check_task(config: RunConfig) -> None:
+    """Fail before starting anything if the task and its observation model do not fit together."""
+    try:
+        task_layout(config.make_task(), config.history_length)
+    except (ValueError, TypeError) as error:
+        raise RunFailedError(f"task {config.task!r}: {error}") from error
+
+
+def resume_config(run_dir: Path, steps: int | None = None, actors: int | None = None) -> RunConfig:
+    """The config a run was started with, with a larger budget or another actor count if asked."""
+    path = run_dir / CONFIG_FILE
+    if not (run_dir / CHECKPOINT_FILE).exists():
+        raise RunFailedError(f"{run_dir} has no {CHECKPOINT_FILE} to resume from")
+    return load_config(path, steps=steps, actors=actors)
+
+
 def prepare_run_dir(config: RunConfig, run_dir: Path) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     path = run_dir / CONFIG_FILE
@@ -91,9 +109,10 @@ def finish_summary(run_dir: Path, wall_s: float) -> dict[str, Any]:
     return summary
 
 
-def train_processes(config: RunConfig, run_dir: Path, progress: bool = True) -> dict[str, Any]:
+def train_processes(config: RunConfig, run_dir: Path, progress: bool = True, resume: bool = False) -> dict[str, Any]:
     """Router, scheduler, learner and K actors as separate processes on 127.0.0.1."""
     started = time.monotonic()
+    check_task(config)
     config_path = prepare_run_dir(config, run_dir)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     group = ProcessGroup(run_dir / "logs")
@@ -106,7 +125,7 @@ def train_processes(config: RunConfig, run_dir: Path, progress: bool = True) -> 
         try:
             watch = Watch(bus, keys)
             group.start("scheduler", ["scheduler", *common])
-            group.start("learner", ["learner", *common, "--run-dir", str(run_dir)])
+            group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *(["--resume"] if resume else [])])
             for index in range(config.actors):
                 group.start(f"actor-{index}", ["actor", *common, "--index", str(index)])
             while not watch.done:
@@ -125,9 +144,10 @@ def train_processes(config: RunConfig, run_dir: Path, progress: bool = True) -> 
     return finish_summary(run_dir, time.monotonic() - started)
 
 
-def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False) -> dict[str, Any]:
+def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False, resume: bool = False) -> dict[str, Any]:
     """The same services on threads over an in-memory bus (tests, debugging)."""
     started = time.monotonic()
+    check_task(config)
     prepare_run_dir(config, run_dir)
     hub = MemoryHub()
     stop = threading.Event()
@@ -137,7 +157,7 @@ def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False) -
         buses.append(MemoryBus(hub))
         return buses[-1]
 
-    services: list[Any] = [SchedulerService(bus(), config), LearnerService(bus(), config, run_dir)]
+    services: list[Any] = [SchedulerService(bus(), config), LearnerService(bus(), config, run_dir, resume=resume)]
     services += [ActorService(bus(), config, f"actor-{i}", i) for i in range(config.actors)]
     errors: list[BaseException] = []
 

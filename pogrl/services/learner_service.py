@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from pathlib import Path
@@ -18,6 +19,7 @@ from pogrl.learner.artifacts import (
     save_policy,
     write_json_atomic,
 )
+from pogrl.learner.checkpoint import CHECKPOINT_FILE, load_checkpoint, save_checkpoint
 from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.learner.ppo import PPO
 from pogrl.learner.views import View
@@ -26,13 +28,16 @@ from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
 
+log = logging.getLogger("pogrl")
 REPORT_INTERVAL_S = 0.1
 
 _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
 
 
 class LearnerService:
-    def __init__(self, bus: Bus, config: RunConfig, run_dir: Path | None, process_id: str = "learner") -> None:
+    def __init__(
+        self, bus: Bus, config: RunConfig, run_dir: Path | None, process_id: str = "learner", resume: bool = False
+    ) -> None:
         torch.set_num_threads(config.torch_threads)
         self.bus = bus
         self.config = config
@@ -49,9 +54,36 @@ class LearnerService:
         )
         self.rejections = RejectionLog("learner")
         self.metrics = MetricsWriter(run_dir / METRICS_FILE) if run_dir else None
+        if resume:
+            self._resume()
         self._weights = encode(self.core.weights())
         self._started = time.monotonic()
+        self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
         self.finished = threading.Event()
+
+    @property
+    def checkpoint_path(self) -> Path | None:
+        return self.run_dir / CHECKPOINT_FILE if self.run_dir else None
+
+    def _resume(self) -> None:
+        if self.checkpoint_path is None:
+            raise ValueError("resuming needs a run directory")
+        self.core.load_state_dict(load_checkpoint(self.checkpoint_path))
+        if self.metrics:
+            self.metrics.truncate_after(self.core.counters.iteration)
+        log.info("resumed at iteration %d, %d samples, policy version %d", self.core.counters.iteration,
+                 self.core.counters.accepted_samples, self.core.counters.policy_version)
+
+    def checkpoint(self) -> None:
+        if self.checkpoint_path is not None:
+            save_checkpoint(self.checkpoint_path, self.core.state_dict())
+            self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
+
+    def _maybe_checkpoint(self) -> None:
+        iteration, at = self._last_checkpoint
+        due = self.core.counters.iteration - iteration >= self.config.checkpoint_every
+        if due or time.monotonic() - at >= self.config.checkpoint_interval_s:
+            self.checkpoint()
 
     def run(self, stop: threading.Event) -> None:
         wake = threading.Event()
@@ -77,11 +109,15 @@ class LearnerService:
                     self.rejections.add(error)
             for sample in commands.inbox.drain():
                 try:
-                    if command_decoder.decode(sample.payload, self.config.run_id).command == "stop":
-                        stop.set()
+                    command = command_decoder.decode(sample.payload, self.config.run_id).command
                 except ProtocolError as error:
                     self.core.reject(error.reason)
                     self.rejections.add(error)
+                    continue
+                if command == "stop":
+                    stop.set()
+                elif command == "checkpoint":
+                    self.checkpoint()
             if not self.core.accepting and not self.core.done:
                 self._report()
                 self._update()
@@ -109,6 +145,7 @@ class LearnerService:
         self.bus.publish(self.keys.weights, self._weights, reliable=True)
         if self.metrics:
             self.metrics.write(metrics)
+        self._maybe_checkpoint()
 
     def summary(self) -> dict[str, Any]:
         counters, episodes = self.core.counters, self.core.episodes
@@ -133,6 +170,7 @@ class LearnerService:
         return summary
 
     def _finish(self) -> None:
+        self.checkpoint()
         if self.run_dir:
             save_policy(self.run_dir / POLICY_FILE, self.core.algorithm.policy, self.layout,
                         self.core.counters.policy_version)

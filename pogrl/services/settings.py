@@ -66,6 +66,8 @@ class RunConfig(_Frozen):
     bus: BusSettings = BusSettings()
     mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
     stats_interval_s: float = Field(1.0, gt=0)  # how often every process publishes Stats
+    checkpoint_every: int = Field(10, ge=1)  # learner iterations between checkpoints
+    checkpoint_interval_s: float = Field(300.0, gt=0)  # or this long, whichever comes first
 
     @model_validator(mode="after")
     def _check(self) -> RunConfig:

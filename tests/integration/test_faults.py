@@ -1,0 +1,82 @@
+"""Faults injected into real processes over real Zenoh: each test prints what it did and saw."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+from pathlib import Path
+
+import yaml
+
+from tests.integration.processes import alive, children_of, pogrl_command, wait_for
+
+
+def metric_lines(run_dir: Path) -> list[dict[str, float]]:
+    path = run_dir / "metrics.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+def learner_pid(launcher: subprocess.Popen[bytes]) -> int:
+    for pid in children_of(launcher.pid):
+        if " learner " in Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode():
+            return pid
+    raise AssertionError("no learner process found")
+
+
+def test_sigkill_learner_then_resume_continues_the_count(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    config = tmp_path / "run.yaml"
+    config.write_text(yaml.safe_dump({
+        "task": "cartpole", "mask": "1,3", "obs": "guided", "steps": 1_000_000, "n_mix": 20_000, "actors": 1,
+        "envs_per_actor": 4, "ppo": {"batch_steps": 512, "minibatches": 4, "epochs": 2}, "checkpoint_every": 2,
+    }))
+    launcher = subprocess.Popen(pogrl_command("train", "--config", str(config), "--run-dir", str(run_dir),
+                                              "--no-progress"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        wait_for(lambda: len(metric_lines(run_dir)) >= 5, 120, "five learner iterations", launcher)
+        victim = learner_pid(launcher)
+        children = children_of(launcher.pid)
+        subprocess.run(["kill", "-KILL", str(victim)], check=True)
+        print(f"injected: SIGKILL to the learner (pid {victim}) after {len(metric_lines(run_dir))} iterations")
+        assert launcher.wait(timeout=60) == 1  # the launcher notices, stops the rest and fails
+        assert b"learner exited early" in launcher.stderr.read()  # type: ignore[union-attr]
+        wait_for(lambda: alive(children) == [], 30, "every child to exit")
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()
+    before = metric_lines(run_dir)
+    checkpointed = list(before)  # what the dead learner wrote
+    target = before[-1]["global_samples"] + 2_000
+    result = subprocess.run(pogrl_command("train", "--resume", str(run_dir), "--steps", str(target), "--no-progress"),
+                            capture_output=True, timeout=300, check=False)
+    assert result.returncode == 0, result.stderr.decode()[-2000:]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    after = metric_lines(run_dir)
+    print(f"observed: resumed to iteration {summary['iterations']}, {summary['global_samples']} samples "
+          f"(killed at iteration {checkpointed[-1]['iteration']}, {checkpointed[-1]['global_samples']} samples)")
+    assert [r["iteration"] for r in after] == list(range(1, summary["iterations"] + 1))
+    assert summary["iterations"] > checkpointed[-1]["iteration"] - 2  # at most the un-checkpointed tail redone
+    assert summary["global_samples"] >= target
+    assert summary["policy_version"] == summary["iterations"]
+    samples = [r["global_samples"] for r in after]
+    assert samples == sorted(set(samples))  # the count went on from the checkpoint, never back or twice
+
+
+def test_sigint_during_startup_still_cleans_up(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    launcher = subprocess.Popen(pogrl_command("train", "--steps", "1000000", "--run-dir", str(run_dir),
+                                              "--no-progress"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        wait_for(lambda: len(children_of(launcher.pid)) >= 3, 60, "services to start", launcher)
+        children = children_of(launcher.pid)
+        launcher.send_signal(signal.SIGINT)
+        print(f"injected: SIGINT to the launcher while {len(children)} children start")
+        assert launcher.wait(timeout=60) == 130
+        wait_for(lambda: alive(children) == [], 30, "every child to exit")
+        print("observed: exit 130, no child left")
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()
