@@ -37,6 +37,7 @@ class EpisodeAdder:
     _step: int = 0  # episode step index of the first pending new row
     _context_rows: list[_Row] = field(default_factory=list)
     _rows: list[_Row] = field(default_factory=list)
+    policy_state: np.ndarray | None = None  # recurrent policies: the (h, c) before the first pending row
 
     @property
     def pending(self) -> int:
@@ -96,7 +97,9 @@ class EpisodeAdder:
             rewards=NDArray.from_numpy(np.array([r.reward for r in acted], dtype=np.float32)),
             terminated=NDArray.from_numpy(np.array([r.terminated for r in acted], dtype=bool)),
             truncated=NDArray.from_numpy(np.array([r.truncated for r in acted], dtype=bool)),
+            policy_state=None if self.policy_state is None else NDArray.from_numpy(self.policy_state),
         )
+        self.policy_state = None
         self._step += self.pending
         self._context_rows = acted[-self.context :] if self.context else []
         self._rows = self._rows[-1:]

@@ -10,7 +10,7 @@ import numpy as np
 from pogrl.actor.adder import EpisodeAdder
 from pogrl.actor.history import HistoryLayout, HistoryWindow
 from pogrl.actor.observation import ObservationModel
-from pogrl.actor.policy import ActingPolicy
+from pogrl.actor.policy import AnyActingPolicy
 from pogrl.actor.tasks import Task
 from pogrl.proto import TrajectoryChunk
 
@@ -107,13 +107,18 @@ class ActorCore:
         acted_obs = np.where(self._acted[:, None], partial, full)
         self.history.push(acted_obs, self._acted, prev, start)
 
-    def step(self, policy: ActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
+    def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
         """One step of every environment; returns the chunks that became complete."""
         self._p_partial = p_partial
         chunks = self.flush(self._version) if policy.version != self._version else []
         self._version = policy.version
         if not self._started:
             self._begin()
+        states = policy.state_rows(len(self.adders))
+        if states is not None:
+            for i, adder in enumerate(self.adders):
+                if adder.pending == 0:
+                    adder.policy_state = states[i]
         actions, log_probs = policy.act(self.history.inputs())
         env_actions = actions
         if isinstance(self.action_space, gym.spaces.Box):
@@ -143,6 +148,7 @@ class ActorCore:
             self.adders[k].start(self._next_episode(), next_full[k], next_partial[k], bool(next_acted[k]))
         self._acted = next_acted
         self._push(next_full, next_partial, prev, done)
+        policy.reset(done)
         return chunks
 
     def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:

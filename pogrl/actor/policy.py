@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from pogrl.actor.recurrent_policy import RecurrentActingPolicy
 from pogrl.learner.networks import PolicyNet, load_tensors
 from pogrl.proto import PolicyWeights
 
@@ -20,6 +21,15 @@ class ActingPolicy:
     @property
     def discrete(self) -> bool:
         return self.net.spec.kind == "categorical"
+
+    def reset(self, starts: np.ndarray) -> None:
+        """Feed-forward: nothing to reset (the history window carries the memory)."""
+
+    def state_rows(self, n: int) -> np.ndarray | None:
+        return None
+
+    def adopt(self, other: object) -> None:
+        """Feed-forward: no state to carry over."""
 
     @torch.no_grad()
     def act(self, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -37,3 +47,13 @@ class ActingPolicy:
             noise = torch.randn(mean.shape, generator=self.generator)
             actions = mean + noise * dist.stddev
         return actions.numpy(), dist.log_prob(actions).numpy().astype(np.float32)
+
+
+AnyActingPolicy = ActingPolicy | RecurrentActingPolicy
+
+
+def make_acting_policy(weights: PolicyWeights, seed: int) -> AnyActingPolicy:
+    """The acting policy the weights describe (recurrent when spec.lstm_hidden > 0)."""
+    if weights.spec.lstm_hidden > 0:
+        return RecurrentActingPolicy(weights, seed)
+    return ActingPolicy(weights, seed)

@@ -11,6 +11,7 @@ import torch
 
 from pogrl.actor.history import HistoryLayout
 from pogrl.learner.networks import PolicyNet
+from pogrl.learner.ppo_lstm.networks import RecurrentPolicyNet
 
 POLICY_FILE = "policy.pt"
 METRICS_FILE = "metrics.jsonl"
@@ -23,7 +24,7 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
-def save_policy(path: Path, policy: PolicyNet, layout: HistoryLayout, version: int) -> None:
+def save_policy(path: Path, policy: PolicyNet | RecurrentPolicyNet, layout: HistoryLayout, version: int) -> None:
     """The acting policy with what is needed to rebuild its input: spec, history layout, version."""
     tmp = path.with_suffix(".tmp")
     spec = policy.spec

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from collections.abc import Sequence
+from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
 import torch
 
+from pogrl.actor.history import HistoryLayout
 from pogrl.learner.networks import PolicyNet
+from pogrl.learner.ppo_lstm.networks import RecurrentPolicyNet
 from pogrl.learner.rollout import RolloutBatch
+from pogrl.learner.views import View
+from pogrl.proto import TrajectoryChunk
 
 
 class OnPolicyAlgorithm(Protocol):
@@ -33,5 +39,31 @@ class OnPolicyAlgorithm(Protocol):
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume: networks, optimisers, algorithm state."""
         ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+@runtime_checkable
+class SequenceAlgorithm(Protocol):
+    """A recurrent on-policy algorithm: it builds its own batches (sequences with initial states)."""
+
+    policy: RecurrentPolicyNet  # the acting policy; its state_dict is what actors receive
+    batch_steps: int
+    gamma: float
+    gae_lambda: float
+
+    def make_batch(
+        self,
+        chunks: Sequence[TrajectoryChunk],
+        layout: HistoryLayout,
+        view: View,
+        flags: Sequence[np.ndarray] | None = None,
+    ) -> Any:
+        """A batch whose `size` is its sample count and whose `partial` holds the samples' flags."""
+        ...
+
+    def update(self, batch: Any, generator: torch.Generator) -> dict[str, float]: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
 
     def load_state_dict(self, state: dict[str, Any]) -> None: ...

@@ -11,7 +11,7 @@ import numpy as np
 import torch
 
 from pogrl.actor.history import HistoryLayout
-from pogrl.learner.base import OnPolicyAlgorithm
+from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.episodes import EpisodeTracker
 from pogrl.learner.networks import tensors_from_module
 from pogrl.learner.rollout import assemble
@@ -36,7 +36,7 @@ class OnPolicyLearner:
         run_id: str,
         learner_id: str,
         layout: HistoryLayout,
-        algorithm: OnPolicyAlgorithm,
+        algorithm: OnPolicyAlgorithm | SequenceAlgorithm,
         target_samples: int,
         seed: int,
         discount: float | None = None,
@@ -106,7 +106,11 @@ class OnPolicyLearner:
         started = time.perf_counter()
         algo = self.algorithm
         flags = None if relabel_p is None else relabel_flags(self._batch, relabel_p, self._rng)
-        batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags)
+        batch: Any
+        if isinstance(algo, SequenceAlgorithm):
+            batch = algo.make_batch(self._batch, self.layout, self.view, flags)
+        else:
+            batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags)
         diagnostics = algo.update(batch, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1

@@ -34,7 +34,7 @@ def _check_finite(name: str, value: float | None) -> None:
         raise ProtocolError("nonfinite", f"{name} is {value}")
 
 
-class TrajectoryChunk(_Message, frozen=True):
+class TrajectoryChunk(_Message, frozen=True, omit_defaults=True):
     """Actor to learner: a contiguous piece of one episode of one environment.
 
     Rows 0..n_context-1 repeat the episode's preceding steps (already sent) so that the learner
@@ -58,6 +58,8 @@ class TrajectoryChunk(_Message, frozen=True):
     rewards: NDArray  # float32 [n_rows]
     terminated: NDArray  # bool [n_rows]
     truncated: NDArray  # bool [n_rows]
+    policy_state: NDArray | None = None  # recurrent policies: float32 [2, lstm_hidden], the LSTM's (h, c)
+    # before the first new row; absent for feed-forward policies
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -93,6 +95,9 @@ class TrajectoryChunk(_Message, frozen=True):
             raise ProtocolError("shape", f"acted_partial must be bool [{rows + 1}]")
         if self.n_context >= rows or self.n_context > self.first_step:
             raise ProtocolError("shape", f"n_context {self.n_context} with {rows} rows at step {self.first_step}")
+        state = self.policy_state
+        if state is not None and (state.dtype != "float32" or len(state.shape) != 2 or state.shape[0] != 2):
+            raise ProtocolError("shape", f"policy_state must be float32 [2, hidden], got {state.dtype}{state.shape}")
         ends = self.terminated.to_numpy()[:-1] | self.truncated.to_numpy()[:-1]
         if ends.any():
             raise ProtocolError("shape", "an episode end before the last row")
@@ -123,7 +128,7 @@ class MixingState(_Message, frozen=True):
     accepting: bool  # when false the learner is updating and new samples would be stale
 
 
-class PolicySpec(msgspec.Struct, frozen=True):
+class PolicySpec(msgspec.Struct, frozen=True, omit_defaults=True):
     """What an actor needs to rebuild the policy network from its tensors."""
 
     kind: Literal["categorical", "gaussian", "squashed_gaussian"]  # squashed_gaussian: tanh, state-dependent std (SAC)
@@ -131,6 +136,7 @@ class PolicySpec(msgspec.Struct, frozen=True):
     action_dim: Annotated[int, msgspec.Meta(ge=1)]  # number of actions, or action dimensions
     hidden: list[Annotated[int, msgspec.Meta(ge=1)]]
     activation: Literal["tanh", "relu"]
+    lstm_hidden: NonNegInt = 0  # > 0: a recurrent policy (LSTM of this size over the newest frame)
 
 
 class PolicyWeights(_Message, frozen=True):

@@ -9,7 +9,7 @@ import time
 import torch
 
 from pogrl.actor.core import ActorCore, ActorSettings
-from pogrl.actor.policy import ActingPolicy
+from pogrl.actor.policy import AnyActingPolicy, make_acting_policy
 from pogrl.proto import Command, Decoder, Keys, MixingState, PolicyWeights, ProtocolError, encode
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
@@ -41,11 +41,11 @@ class ActorService:
         self.keys = Keys(config.run_id)
         seed = actor_seed(config.seed, actor_index)
         self.seed = seed
-        settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.history_length,
+        settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.policy_history_length,
                                  config.chunk_rows, seed, id_base=incarnation_base())
         self.core = ActorCore(config.make_task(), settings)
         self.rejections = RejectionLog(f"actor {process_id}")
-        self.policy: ActingPolicy | None = None
+        self.policy: AnyActingPolicy | None = None
         self.mixing: MixingState | None = None
         self._weights_decoder = Decoder(PolicyWeights)
 
@@ -57,9 +57,13 @@ class ActorService:
             return
         if self.policy is None or weights.version > self.policy.version:
             try:
-                self.policy = ActingPolicy(weights, self.seed + weights.version)
+                policy = make_acting_policy(weights, self.seed + weights.version)
             except ValueError as error:
                 self.rejections.add(ProtocolError("shape", str(error)))
+                return
+            if self.policy is not None:
+                policy.adopt(self.policy)
+            self.policy = policy
 
     def acting_p_partial(self, state: MixingState) -> float:
         """Relabel mode acts on full views; the learner makes the batch partial."""

@@ -73,7 +73,7 @@ class Watch:
 def check_task(config: RunConfig) -> None:
     """Fail before starting anything if the task and its observation model do not fit together."""
     try:
-        task_layout(config.make_task(), config.history_length)
+        task_layout(config.make_task(), config.policy_history_length)
     except (ValueError, TypeError) as error:
         raise RunFailedError(f"task {config.task!r}: {error}") from error
 

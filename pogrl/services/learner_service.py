@@ -11,6 +11,7 @@ from typing import Any
 import torch
 
 from pogrl.actor.core import task_layout
+from pogrl.actor.history import HistoryLayout
 from pogrl.learner.artifacts import (
     METRICS_FILE,
     POLICY_FILE,
@@ -19,9 +20,11 @@ from pogrl.learner.artifacts import (
     save_policy,
     write_json_atomic,
 )
+from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.checkpoint import CHECKPOINT_FILE, load_checkpoint, save_checkpoint
 from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.learner.ppo import PPO
+from pogrl.learner.ppo_lstm import PPOLSTM
 from pogrl.learner.views import View
 from pogrl.proto import Command, Decoder, Keys, ProtocolError, TrajectoryChunk, encode
 from pogrl.services.bus import Bus
@@ -32,6 +35,12 @@ log = logging.getLogger("pogrl")
 REPORT_INTERVAL_S = 0.1
 
 _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
+
+
+def build_algorithm(config: RunConfig, layout: HistoryLayout) -> OnPolicyAlgorithm | SequenceAlgorithm:
+    if config.algo == "ppo-lstm":
+        return PPOLSTM(layout, config.ppo_lstm)
+    return PPO(layout, config.ppo)
 
 
 class LearnerService:
@@ -45,11 +54,11 @@ class LearnerService:
         self.process_id = process_id
         self.keys = Keys(config.run_id)
         task = config.make_task()
-        self.layout = task_layout(task, config.history_length)
+        self.layout = task_layout(task, config.policy_history_length)
         self.schedule = config.make_schedule()
         torch.manual_seed(config.seed)
         self.core = OnPolicyLearner(
-            config.run_id, process_id, self.layout, PPO(self.layout, config.ppo), config.steps, config.seed,
+            config.run_id, process_id, self.layout, build_algorithm(config, self.layout), config.steps, config.seed,
             discount=task.discount, view=_VIEWS[config.obs],
         )
         self.rejections = RejectionLog("learner")

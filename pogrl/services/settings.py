@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from pogrl.actor.tasks import Task, make_task
 from pogrl.learner.ppo import PPOConfig
+from pogrl.learner.ppo_lstm import PPOLSTMConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
@@ -49,7 +50,7 @@ class RunConfig(_Frozen):
     mask: str | None = None  # dims zeroed in the partial view, e.g. "1,3" or "2-6"
     observation: list[dict[str, Any]] | None = None  # observation spec (stages), replaces the task's own
     task_options: dict[str, Any] = {}  # the task's own options (e.g. RockSample max_steps), validated by it
-    algo: Literal["ppo"] = "ppo"
+    algo: Literal["ppo", "ppo-lstm"] = "ppo"
     obs: Literal["full", "partial", "guided"] = "guided"  # which view is acted on and trained
     steps: int = Field(100_000, ge=1)  # sample budget of the run
     n_mix: int | None = Field(None, ge=1)  # guided: samples until p_partial reaches 1 (default steps/2)
@@ -58,11 +59,12 @@ class RunConfig(_Frozen):
     # full and make the batch's share of partial samples exact before the update (Algorithm 1)
     actors: int = Field(2, ge=0)  # actor processes
     envs_per_actor: int = Field(4, ge=1)  # environments each actor steps together
-    history_length: int = Field(4, ge=1)  # frames in the policy input
+    history_length: int = Field(4, ge=1)  # frames in the policy input (recurrent algorithms read one)
     chunk_rows: int = Field(64, ge=1)  # new rows after which an actor sends a chunk
     seed: int = Field(0, ge=0)
     torch_threads: int = Field(1, ge=1)  # per process
     ppo: PPOConfig = PPOConfig()
+    ppo_lstm: PPOLSTMConfig = PPOLSTMConfig()
     bus: BusSettings = BusSettings()
     mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
     stats_interval_s: float = Field(1.0, gt=0)  # how often every process publishes Stats
@@ -82,6 +84,15 @@ class RunConfig(_Frozen):
         except (ValueError, TypeError) as error:
             raise ValueError(f"task {self.task!r}: {error}") from error
         return self
+
+    @property
+    def recurrent(self) -> bool:
+        return self.algo == "ppo-lstm"
+
+    @property
+    def policy_history_length(self) -> int:
+        """Frames in the policy input: the configured history, or one frame for an LSTM policy."""
+        return 1 if self.recurrent else self.history_length
 
     def make_schedule(self) -> Schedule:
         s = self.schedule

@@ -68,6 +68,12 @@ def _doc_tables() -> dict[str, list[str]]:
 
 
 DOC_TABLES = _doc_tables()
+OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden"}  # optional fields left out of the encoding when unset
+
+
+def _encoded(table: str) -> list[str]:
+    """The documented fields a message carries on the wire when its optional fields are unset."""
+    return [name for name in DOC_TABLES[table] if name not in OMITTED_AT_DEFAULT]
 
 
 def _raw(stem: str) -> dict[str, Any]:
@@ -130,7 +136,7 @@ def test_plain_msgpack_field_names_follow_the_docs(stem: str) -> None:
     expected = EXPECTED[stem]
     name = type(expected).__name__
     raw = _raw(stem)
-    assert list(raw) == HEADER + DOC_TABLES[name]
+    assert list(raw) == HEADER + _encoded(name)
     assert raw["type"] == name
     assert raw["v"] == PROTOCOL_MAJOR == 1
     assert raw["run_id"] == "run-1"
@@ -192,7 +198,7 @@ def test_plain_msgpack_policy_weights() -> None:
     raw = _raw("policy_weights")
     assert raw["version"] == 6
     assert raw["spec"] == {"kind": "categorical", "input_dim": 3, "action_dim": 2, "hidden": [4], "activation": "tanh"}
-    assert list(raw["spec"]) == DOC_TABLES["PolicySpec"]
+    assert list(raw["spec"]) == _encoded("PolicySpec")
     assert list(raw["tensors"]) == ["net.0.weight", "net.0.bias", "net.2.weight", "net.2.bias"]
     assert raw["tensors"]["net.2.bias"] == _array("float32", [2], [0.5, -0.5])
     assert raw["tensors"]["net.0.weight"]["shape"] == [4, 3]

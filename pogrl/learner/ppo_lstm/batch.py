@@ -1,0 +1,100 @@
+"""Sequence batches: one sequence per chunk, from the LSTM state the actor had at its first new row."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.gae import gae
+from pogrl.learner.ppo_lstm.networks import RecurrentActorCritic
+from pogrl.learner.views import View, chunk_view
+from pogrl.proto import ProtocolError, TrajectoryChunk
+
+
+class SequenceBatch(NamedTuple):
+    frames: torch.Tensor  # [S, T, frame_dim], zero-padded after each sequence's end
+    mask: torch.Tensor  # [S, T] bool: a real step
+    h0: torch.Tensor  # [S, hidden]
+    c0: torch.Tensor  # [S, hidden]
+    actions: torch.Tensor  # [S, T] int64 or [S, T, action_dim]
+    log_probs: torch.Tensor  # [S, T] under the acting policy
+    advantages: torch.Tensor  # [S, T]
+    returns: torch.Tensor  # [S, T]
+    partial: torch.Tensor  # [n] bool, the real steps only: the newest frame was partial
+
+    @property
+    def size(self) -> int:
+        return int(self.mask.sum())
+
+    def subset(self, idx: torch.Tensor) -> SequenceBatch:
+        """Sequences idx; `partial` (flat, for metrics) is kept whole."""
+        f = self
+        return SequenceBatch(f.frames[idx], f.mask[idx], f.h0[idx], f.c0[idx], f.actions[idx], f.log_probs[idx],
+                             f.advantages[idx], f.returns[idx], f.partial)
+
+
+def chunk_state(chunk: TrajectoryChunk, hidden: int) -> np.ndarray:
+    if chunk.policy_state is not None:
+        state = chunk.policy_state.to_numpy()
+        if state.shape != (2, hidden):
+            raise ProtocolError("shape", f"policy_state {state.shape}, the LSTM has {hidden} units")
+        return state
+    if chunk.first_step == 0:
+        return np.zeros((2, hidden), np.float32)  # an episode's start: the state is zeros anyway
+    raise ProtocolError("shape", "a recurrent chunk from mid-episode needs its policy_state")
+
+
+def make_sequence_batch(
+    chunks: Sequence[TrajectoryChunk],
+    layout: HistoryLayout,
+    view: View,
+    model: RecurrentActorCritic,
+    gamma: float,
+    lam: float,
+    flags: Sequence[np.ndarray] | None = None,
+) -> SequenceBatch:
+    """Frames of each chunk's new rows plus its bootstrap row; values by running the LSTM over them."""
+    hidden = model.policy.spec.lstm_hidden
+    n_seq, longest = len(chunks), max(chunk.n_new for chunk in chunks)
+    frames = np.zeros((n_seq, longest + 1, layout.frame_dim), np.float32)
+    states = np.stack([chunk_state(chunk, hidden) for chunk in chunks])
+    partial = []
+    for i, chunk in enumerate(chunks):
+        obs, view_flags = chunk_view(chunk, view, None if flags is None else flags[i])
+        rows = layout.build(obs, view_flags, chunk.actions.to_numpy(), chunk.first_step - chunk.n_context)
+        frames[i, : chunk.n_new + 1] = rows[chunk.n_context :]
+        partial.append(view_flags[chunk.n_context : -1])
+    frames_t = torch.from_numpy(frames)
+    h0, c0 = torch.from_numpy(states[:, 0].copy()), torch.from_numpy(states[:, 1].copy())
+    with torch.no_grad():
+        features, _ = model.policy.features(frames_t, (h0, c0))
+        values = model.values(features).numpy().astype(np.float64)
+    mask = np.zeros((n_seq, longest), bool)
+    advantages = np.zeros((n_seq, longest), np.float32)
+    returns = np.zeros((n_seq, longest), np.float32)
+    log_probs = np.zeros((n_seq, longest), np.float32)
+    action_shape = chunks[0].actions.shape[1:]
+    actions = np.zeros((n_seq, longest, *action_shape), chunks[0].actions.to_numpy().dtype)
+    for i, chunk in enumerate(chunks):
+        n = chunk.n_new
+        rewards = chunk.rewards.to_numpy()[chunk.n_context :].astype(np.float64)
+        terminated = bool(chunk.terminated.to_numpy()[-1])
+        advantages[i, :n], returns[i, :n] = gae(rewards, values[i, :n], float(values[i, n]), terminated, gamma, lam)
+        mask[i, :n] = True
+        log_probs[i, :n] = chunk.log_probs.to_numpy()[chunk.n_context :]
+        actions[i, :n] = chunk.actions.to_numpy()[chunk.n_context :]
+    return SequenceBatch(
+        frames=frames_t[:, :longest].contiguous(),
+        mask=torch.from_numpy(mask),
+        h0=h0,
+        c0=c0,
+        actions=torch.from_numpy(actions),
+        log_probs=torch.from_numpy(log_probs),
+        advantages=torch.from_numpy(advantages),
+        returns=torch.from_numpy(returns),
+        partial=torch.from_numpy(np.concatenate(partial)),
+    )

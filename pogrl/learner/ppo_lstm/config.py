@@ -1,0 +1,26 @@
+"""PPO-LSTM settings; defaults are the paper's (supplementary table: LSTM 32, 1 minibatch)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PPOLSTMConfig:
+    batch_steps: int = 2048  # samples per update (at least; whole chunks are kept)
+    minibatches: int = 1  # minibatches of whole sequences (chunks) per epoch
+    epochs: int = 10  # passes over the batch per update
+    clip: float = 0.2  # clipping range of the probability ratio
+    gamma: float = 0.99  # discount
+    gae_lambda: float = 0.95  # GAE lambda
+    lr: float = 3e-4  # Adam learning rate
+    lstm_hidden: int = 32  # LSTM size; policy and value heads share it
+    value_coef: float = 0.5  # weight of the value loss
+    entropy_coef: float = 0.0  # weight of the entropy bonus
+    max_grad_norm: float = 0.5  # gradient clipping by global norm
+    normalize_advantages: bool = True  # over each minibatch's valid steps
+
+    def __post_init__(self) -> None:
+        for name in ("batch_steps", "minibatches", "epochs", "lstm_hidden"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1")
