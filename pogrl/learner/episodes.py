@@ -10,6 +10,12 @@ import numpy as np
 from pogrl.proto import TrajectoryChunk
 
 WINDOW = 40
+EPISODE_VIEWS = ("full", "mixed", "partial")
+
+
+def episode_view(partial_fraction: float) -> str:
+    """An episode is full when no step was acted on the partial view, partial when all were."""
+    return "full" if partial_fraction == 0.0 else "partial" if partial_fraction == 1.0 else "mixed"
 
 
 @dataclass
@@ -35,6 +41,9 @@ class EpisodeTracker:
     discount: float = 1.0
     window: deque[Episode] = field(default_factory=lambda: deque(maxlen=WINDOW))
     completed: int = 0
+    by_view: dict[str, deque[float]] = field(
+        default_factory=lambda: {view: deque(maxlen=WINDOW) for view in EPISODE_VIEWS}
+    )
     _running: dict[tuple[str, int], _Running] = field(default_factory=dict)
 
     def add(self, chunk: TrajectoryChunk) -> Episode | None:
@@ -51,8 +60,13 @@ class EpisodeTracker:
         del self._running[key]
         episode = Episode(running.total, running.discounted, running.steps, running.partial_steps / running.steps)
         self.window.append(episode)
+        self.by_view[episode_view(episode.partial_fraction)].append(episode.total)
         self.completed += 1
         return episode
+
+    def mean_return_by_view(self) -> dict[str, float | None]:
+        """Mean return of the last 40 full, mixed and partial episodes, each counted apart."""
+        return {view: float(np.mean(returns)) if returns else None for view, returns in self.by_view.items()}
 
     def mean_return(self) -> float | None:
         return float(np.mean([e.total for e in self.window])) if self.window else None

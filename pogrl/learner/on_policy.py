@@ -131,6 +131,8 @@ class OnPolicyLearner:
                 "duplicates": self.counters.duplicates,
             }
         )
+        for view, value in self.episodes.mean_return_by_view().items():
+            metrics[f"return_last40/{view}"] = value
         return metrics
 
     def state_dict(self) -> dict[str, Any]:

@@ -6,6 +6,7 @@ from pogrl.proto.errors import ProtocolError, RejectReason
 from pogrl.proto.keys import Keys
 from pogrl.proto.messages import (
     Command,
+    LearnerMetrics,
     Message,
     MixingState,
     PolicySpec,
@@ -22,6 +23,7 @@ __all__ = [
     "Command",
     "Decoder",
     "Keys",
+    "LearnerMetrics",
     "Message",
     "MixingState",
     "NDArray",

@@ -50,6 +50,10 @@ class Keys:
         return f"{self.prefix}/report"
 
     @property
+    def learner_metrics(self) -> str:
+        return f"{self.prefix}/metrics/learner"
+
+    @property
     def command(self) -> str:
         return f"{self.prefix}/command"
 

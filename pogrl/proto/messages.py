@@ -58,7 +58,7 @@ class TrajectoryChunk(_Message, frozen=True, omit_defaults=True):
     rewards: NDArray  # float32 [n_rows]
     terminated: NDArray  # bool [n_rows]
     truncated: NDArray  # bool [n_rows]
-    policy_state: NDArray | None = None  # recurrent policies: float32 [2, lstm_hidden], the LSTM's (h, c)
+    policy_state: NDArray | None = None  # recurrent: float32 [4, lstm_hidden], (h, c) of policy and critic LSTMs
     # before the first new row; absent for feed-forward policies
 
     def __post_init__(self) -> None:
@@ -96,8 +96,8 @@ class TrajectoryChunk(_Message, frozen=True, omit_defaults=True):
         if self.n_context >= rows or self.n_context > self.first_step:
             raise ProtocolError("shape", f"n_context {self.n_context} with {rows} rows at step {self.first_step}")
         state = self.policy_state
-        if state is not None and (state.dtype != "float32" or len(state.shape) != 2 or state.shape[0] != 2):
-            raise ProtocolError("shape", f"policy_state must be float32 [2, hidden], got {state.dtype}{state.shape}")
+        if state is not None and (state.dtype != "float32" or len(state.shape) != 2 or state.shape[0] != 4):
+            raise ProtocolError("shape", f"policy_state must be float32 [4, hidden], got {state.dtype}{state.shape}")
         ends = self.terminated.to_numpy()[:-1] | self.truncated.to_numpy()[:-1]
         if ends.any():
             raise ProtocolError("shape", "an episode end before the last row")
@@ -206,4 +206,19 @@ class Stats(_Message, frozen=True):
             _check_finite(f"counters.{name}", value)
 
 
-Message = TrajectoryChunk | MixingState | PolicyWeights | SampleReport | Command | Stats
+class LearnerMetrics(_Message, frozen=True):
+    """Learner to the API (and anyone listening): one record per learner iteration."""
+
+    learner_id: Identifier
+    iteration: NonNegInt  # the iteration the record closes (1 for the first update)
+    time: float  # seconds since the epoch when the iteration ended
+    record: dict[str, float | None]  # the metrics.jsonl record: name -> value, None where undefined yet
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check_finite("time", self.time)
+        for name, value in self.record.items():
+            _check_finite(f"record.{name}", value)
+
+
+Message = TrajectoryChunk | MixingState | PolicyWeights | SampleReport | Command | Stats | LearnerMetrics

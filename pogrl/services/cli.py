@@ -12,10 +12,12 @@ from typing import Annotated, Any
 import typer
 
 from pogrl.services.bus import Bus
+from pogrl.services.cli_api import register
 from pogrl.services.settings import BusSettings, ConfigError, RunConfig, load_config
 from pogrl.services.worker import install_stop_signals, watch_parent
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL with guided observability.")
+register(app)
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]
@@ -65,19 +67,24 @@ def train(
     config: ConfigOpt = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run in this directory from its checkpoint.")] = None,
     in_process: Annotated[bool, typer.Option(help="All services on threads in this process.")] = False,
+    api: Annotated[bool, typer.Option("--api/--no-api", help="Serve the status API and dashboard.")] = True,
+    api_port: Annotated[int, typer.Option("--api-port", help="Port of the status API and dashboard.")] = 8000,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Train on this machine: a router, the scheduler, the learner and K actors."""
     from pogrl.services.launcher import RunFailedError, resume_config, train_in_process, train_processes
 
     runner = train_in_process if in_process else train_processes
+    if api:
+        typer.echo(f"status API and dashboard: http://127.0.0.1:{api_port}/", err=True)
     try:
         if resume is not None:
             run_config, run_dir = resume_config(resume, steps=steps, actors=actors), resume
         else:
             run_config = _config(config, task=task, algo=algo, obs=obs, steps=steps, actors=actors, seed=seed,
                                  mask=mask, n_mix=n_mix)
-        summary = runner(run_config, run_dir, progress=progress, resume=resume is not None)
+        summary = runner(run_config, run_dir, progress=progress, resume=resume is not None,
+                         api_port=api_port if api else None)
     except ConfigError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error

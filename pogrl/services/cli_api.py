@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-import yaml
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 URL_ENV = "POGRL_API_URL"
@@ -101,20 +100,10 @@ def render_status(status: dict[str, Any]) -> None:
 
 def load_api_config(path: Path | None) -> tuple[Any, Any]:
     """(RunConfig, ApiSettings) from one YAML file; its `api:` section holds the API's settings."""
-    from pogrl.services.api.settings import ApiSettings
-    from pogrl.services.settings import RunConfig, build_config
+    from pogrl.services.settings import load_config
 
-    data: dict[str, Any] = {}
-    if path is not None:
-        loaded = yaml.safe_load(path.read_text())
-        if loaded is not None and not isinstance(loaded, dict):
-            raise ValueError(f"invalid config: {path} must hold a mapping at the top level")
-        data = dict(loaded or {})
-    if "api" in RunConfig.model_fields:
-        config = build_config(data)
-        return config, getattr(config, "api")  # noqa: B009 (RunConfig.api once it exists)
-    api = ApiSettings.model_validate(data.pop("api", None) or {})
-    return build_config(data), api
+    config = load_config(path)
+    return config, config.api
 
 
 def register(app: typer.Typer) -> None:

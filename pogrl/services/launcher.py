@@ -109,8 +109,10 @@ def finish_summary(run_dir: Path, wall_s: float) -> dict[str, Any]:
     return summary
 
 
-def train_processes(config: RunConfig, run_dir: Path, progress: bool = True, resume: bool = False) -> dict[str, Any]:
-    """Router, scheduler, learner and K actors as separate processes on 127.0.0.1."""
+def train_processes(
+    config: RunConfig, run_dir: Path, progress: bool = True, resume: bool = False, api_port: int | None = None
+) -> dict[str, Any]:
+    """Router, scheduler, learner, K actors and (with api_port) the API, as processes on 127.0.0.1."""
     started = time.monotonic()
     check_task(config)
     config_path = prepare_run_dir(config, run_dir)
@@ -125,6 +127,8 @@ def train_processes(config: RunConfig, run_dir: Path, progress: bool = True, res
         try:
             watch = Watch(bus, keys)
             group.start("scheduler", ["scheduler", *common])
+            if api_port is not None:
+                group.start("api", ["api", *common, "--api-port", str(api_port)])
             group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *(["--resume"] if resume else [])])
             for index in range(config.actors):
                 group.start(f"actor-{index}", ["actor", *common, "--index", str(index)])
@@ -144,7 +148,9 @@ def train_processes(config: RunConfig, run_dir: Path, progress: bool = True, res
     return finish_summary(run_dir, time.monotonic() - started)
 
 
-def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False, resume: bool = False) -> dict[str, Any]:
+def train_in_process(
+    config: RunConfig, run_dir: Path, progress: bool = False, resume: bool = False, api_port: int | None = None
+) -> dict[str, Any]:
     """The same services on threads over an in-memory bus (tests, debugging)."""
     started = time.monotonic()
     check_task(config)
@@ -171,6 +177,12 @@ def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False, r
     threads = [threading.Thread(target=run, args=(s,), name=type(s).__name__, daemon=True) for s in services]
     watch = Watch(bus(), Keys(config.run_id))
     bar = Progress(config.steps, progress)
+    api = None
+    if api_port is not None:
+        from pogrl.services.api.server import ApiService
+
+        api = ApiService(bus(), config, config.api.model_copy(update={"port": api_port}))
+        api.start()
     for thread in threads:
         thread.start()
     try:
@@ -180,6 +192,8 @@ def train_in_process(config: RunConfig, run_dir: Path, progress: bool = False, r
     finally:
         stop.set()
         bar.close()
+        if api is not None:
+            api.stop()
         for thread in threads:
             thread.join()
         for b in buses:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from pathlib import Path
@@ -26,7 +27,7 @@ from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.learner.ppo import PPO
 from pogrl.learner.ppo_lstm import PPOLSTM
 from pogrl.learner.views import View
-from pogrl.proto import Command, Decoder, Keys, ProtocolError, TrajectoryChunk, encode
+from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, LearnerMetrics, ProtocolError, TrajectoryChunk, encode
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
@@ -151,9 +152,17 @@ class LearnerService:
         metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
         metrics["time/wall_s"] = time.monotonic() - self._started
         self._weights = encode(self.core.weights())
+        started = time.perf_counter()
         self.bus.publish(self.keys.weights, self._weights, reliable=True)
+        metrics["time/broadcast_s"] = time.perf_counter() - started
+        metrics["weights_bytes"] = len(self._weights)
         if self.metrics:
             self.metrics.write(metrics)
+        record = {k: float(v) if v is not None and math.isfinite(v) else None for k, v in metrics.items()
+                  if v is None or isinstance(v, int | float)}
+        message = LearnerMetrics(v=PROTOCOL_MAJOR, run_id=self.config.run_id, learner_id=self.process_id,
+                                 iteration=self.core.counters.iteration, time=time.time(), record=record)
+        self.bus.publish(self.keys.learner_metrics, encode(message), reliable=True)
         self._maybe_checkpoint()
 
     def summary(self) -> dict[str, Any]:

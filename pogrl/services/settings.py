@@ -13,6 +13,7 @@ from pogrl.actor.tasks import Task, make_task
 from pogrl.learner.ppo import PPOConfig
 from pogrl.learner.ppo_lstm import PPOLSTMConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
+from pogrl.services.api.settings import ApiSettings
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
 
@@ -66,6 +67,7 @@ class RunConfig(_Frozen):
     ppo: PPOConfig = PPOConfig()
     ppo_lstm: PPOLSTMConfig = PPOLSTMConfig()
     bus: BusSettings = BusSettings()
+    api: ApiSettings = ApiSettings()  # the status/control API (docs/api.md)
     mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
     stats_interval_s: float = Field(1.0, gt=0)  # how often every process publishes Stats
     checkpoint_every: int = Field(10, ge=1)  # learner iterations between checkpoints

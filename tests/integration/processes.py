@@ -14,6 +14,11 @@ def pogrl_command(*args: str) -> list[str]:
     return [sys.executable, "-m", "pogrl.services.cli", *args]
 
 
+def train_command(*args: str) -> list[str]:
+    """`pogrl train ARGS` without the progress bar and the API (tests pick their own ports)."""
+    return pogrl_command("train", *args, "--no-progress", "--no-api")
+
+
 def _status(pid: int | str) -> dict[str, str]:
     """Fields of /proc/PID/status; empty when the process is gone."""
     try:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from tests.integration.processes import alive, children_of, pogrl_command, wait_for
+from tests.integration.processes import alive, children_of, train_command, wait_for
 
 
 def metric_lines(run_dir: Path) -> list[dict[str, float]]:
@@ -31,8 +31,8 @@ def test_sigkill_learner_then_resume_continues_the_count(tmp_path: Path) -> None
         "task": "cartpole", "mask": "1,3", "obs": "guided", "steps": 1_000_000, "n_mix": 20_000, "actors": 1,
         "envs_per_actor": 4, "ppo": {"batch_steps": 512, "minibatches": 4, "epochs": 2}, "checkpoint_every": 2,
     }))
-    launcher = subprocess.Popen(pogrl_command("train", "--config", str(config), "--run-dir", str(run_dir),
-                                              "--no-progress"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    launcher = subprocess.Popen(train_command("--config", str(config), "--run-dir", str(run_dir)),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         wait_for(lambda: len(metric_lines(run_dir)) >= 5, 120, "five learner iterations", launcher)
         victim = learner_pid(launcher)
@@ -49,7 +49,7 @@ def test_sigkill_learner_then_resume_continues_the_count(tmp_path: Path) -> None
     before = metric_lines(run_dir)
     checkpointed = list(before)  # what the dead learner wrote
     target = before[-1]["global_samples"] + 2_000
-    result = subprocess.run(pogrl_command("train", "--resume", str(run_dir), "--steps", str(target), "--no-progress"),
+    result = subprocess.run(train_command("--resume", str(run_dir), "--steps", str(target)),
                             capture_output=True, timeout=300, check=False)
     assert result.returncode == 0, result.stderr.decode()[-2000:]
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -66,8 +66,8 @@ def test_sigkill_learner_then_resume_continues_the_count(tmp_path: Path) -> None
 
 def test_sigint_during_startup_still_cleans_up(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    launcher = subprocess.Popen(pogrl_command("train", "--steps", "1000000", "--run-dir", str(run_dir),
-                                              "--no-progress"), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    launcher = subprocess.Popen(train_command("--steps", "1000000", "--run-dir", str(run_dir)),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         wait_for(lambda: len(children_of(launcher.pid)) >= 3, 60, "services to start", launcher)
         children = children_of(launcher.pid)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.processes import alive, children_of, pogrl_command, processes_mentioning, wait_for
+from tests.integration.processes import alive, children_of, processes_mentioning, train_command, wait_for
 
 SUMMARY_FIELDS = {"task", "algo", "obs", "steps", "iterations", "policy_version", "wall_s", "return_last40"}
 
@@ -21,8 +21,8 @@ def run_dir(tmp_path: Path) -> Path:
 
 def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
     result = subprocess.run(
-        pogrl_command("train", "--task", "cartpole", "--algo", "ppo", "--obs", "guided", "--mask", "1,3",
-                      "--steps", "100000", "--actors", "2", "--run-dir", str(run_dir), "--no-progress"),
+        train_command("--task", "cartpole", "--algo", "ppo", "--obs", "guided", "--mask", "1,3",
+                      "--steps", "100000", "--actors", "2", "--run-dir", str(run_dir)),
         capture_output=True, timeout=400, check=False,
     )
     assert result.returncode == 0, result.stderr.decode()[-3000:]
@@ -45,7 +45,7 @@ def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
 
 def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
     launcher = subprocess.Popen(
-        pogrl_command("train", "--steps", "10000000", "--actors", "2", "--run-dir", str(run_dir), "--no-progress"),
+        train_command("--steps", "10000000", "--actors", "2", "--run-dir", str(run_dir)),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )
     try:

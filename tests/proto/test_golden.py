@@ -20,6 +20,7 @@ from pogrl.proto import (
     Command,
     Decoder,
     Keys,
+    LearnerMetrics,
     Message,
     MixingState,
     NDArray,
@@ -98,6 +99,7 @@ def test_one_file_per_message_type_and_nothing_else() -> None:
         SampleReport,
         Command,
         Stats,
+        LearnerMetrics,
     }
 
 
@@ -254,7 +256,9 @@ def _fields(struct: type) -> list[str]:
     return list(struct.__struct_fields__)  # type: ignore[attr-defined]
 
 
-@pytest.mark.parametrize("struct", [TrajectoryChunk, MixingState, PolicyWeights, SampleReport, Command, Stats])
+@pytest.mark.parametrize(
+    "struct", [TrajectoryChunk, MixingState, PolicyWeights, SampleReport, Command, Stats, LearnerMetrics]
+)
 def test_docs_list_every_message_field(struct: type) -> None:
     assert HEADER + DOC_TABLES[struct.__name__] == ["type", *_fields(struct)]
 

@@ -10,7 +10,7 @@ import torch
 
 from pogrl.actor.history import HistoryLayout
 from pogrl.learner.gae import gae
-from pogrl.learner.ppo_lstm.networks import RecurrentActorCritic
+from pogrl.learner.ppo_lstm.networks import STATE_ROWS, RecurrentActorCritic
 from pogrl.learner.views import View, chunk_view
 from pogrl.proto import ProtocolError, TrajectoryChunk
 
@@ -18,8 +18,7 @@ from pogrl.proto import ProtocolError, TrajectoryChunk
 class SequenceBatch(NamedTuple):
     frames: torch.Tensor  # [S, T, frame_dim], zero-padded after each sequence's end
     mask: torch.Tensor  # [S, T] bool: a real step
-    h0: torch.Tensor  # [S, hidden]
-    c0: torch.Tensor  # [S, hidden]
+    state0: torch.Tensor  # [S, 4, hidden]: both LSTMs' (h, c) before each sequence's first step
     actions: torch.Tensor  # [S, T] int64 or [S, T, action_dim]
     log_probs: torch.Tensor  # [S, T] under the acting policy
     advantages: torch.Tensor  # [S, T]
@@ -33,18 +32,18 @@ class SequenceBatch(NamedTuple):
     def subset(self, idx: torch.Tensor) -> SequenceBatch:
         """Sequences idx; `partial` (flat, for metrics) is kept whole."""
         f = self
-        return SequenceBatch(f.frames[idx], f.mask[idx], f.h0[idx], f.c0[idx], f.actions[idx], f.log_probs[idx],
+        return SequenceBatch(f.frames[idx], f.mask[idx], f.state0[idx], f.actions[idx], f.log_probs[idx],
                              f.advantages[idx], f.returns[idx], f.partial)
 
 
 def chunk_state(chunk: TrajectoryChunk, hidden: int) -> np.ndarray:
     if chunk.policy_state is not None:
         state = chunk.policy_state.to_numpy()
-        if state.shape != (2, hidden):
-            raise ProtocolError("shape", f"policy_state {state.shape}, the LSTM has {hidden} units")
+        if state.shape != (STATE_ROWS, hidden):
+            raise ProtocolError("shape", f"policy_state {state.shape}, expected ({STATE_ROWS}, {hidden})")
         return state
     if chunk.first_step == 0:
-        return np.zeros((2, hidden), np.float32)  # an episode's start: the state is zeros anyway
+        return np.zeros((STATE_ROWS, hidden), np.float32)  # an episode's start: the state is zeros anyway
     raise ProtocolError("shape", "a recurrent chunk from mid-episode needs its policy_state")
 
 
@@ -68,11 +67,10 @@ def make_sequence_batch(
         rows = layout.build(obs, view_flags, chunk.actions.to_numpy(), chunk.first_step - chunk.n_context)
         frames[i, : chunk.n_new + 1] = rows[chunk.n_context :]
         partial.append(view_flags[chunk.n_context : -1])
-    frames_t = torch.from_numpy(frames)
-    h0, c0 = torch.from_numpy(states[:, 0].copy()), torch.from_numpy(states[:, 1].copy())
+    frames_t, state0 = torch.from_numpy(frames), torch.from_numpy(states)
     with torch.no_grad():
-        features, _ = model.policy.features(frames_t, (h0, c0))
-        values = model.values(features).numpy().astype(np.float64)
+        _, critic_features, _ = model.policy.features(frames_t, state0)
+        values = model.values(critic_features).numpy().astype(np.float64)
     mask = np.zeros((n_seq, longest), bool)
     advantages = np.zeros((n_seq, longest), np.float32)
     returns = np.zeros((n_seq, longest), np.float32)
@@ -90,8 +88,7 @@ def make_sequence_batch(
     return SequenceBatch(
         frames=frames_t[:, :longest].contiguous(),
         mask=torch.from_numpy(mask),
-        h0=h0,
-        c0=c0,
+        state0=state0,
         actions=torch.from_numpy(actions),
         log_probs=torch.from_numpy(log_probs),
         advantages=torch.from_numpy(advantages),

@@ -12,7 +12,7 @@ from pogrl.learner.ppo_lstm.networks import RecurrentActorCritic
 def ppo_lstm_loss(
     model: RecurrentActorCritic, batch: SequenceBatch, config: PPOLSTMConfig
 ) -> tuple[torch.Tensor, dict[str, float]]:
-    features, _ = model.policy.features(batch.frames, (batch.h0, batch.c0))
+    features, critic_features, _ = model.policy.features(batch.frames, batch.state0)
     dist = model.policy.distribution(features)
     mask = batch.mask
     log_probs = dist.log_prob(batch.actions)[mask]
@@ -23,7 +23,7 @@ def ppo_lstm_loss(
     ratio = log_ratio.exp()
     surrogate = torch.min(ratio * advantages, ratio.clamp(1 - config.clip, 1 + config.clip) * advantages)
     policy_loss = -surrogate.mean()
-    value_loss = (model.values(features)[mask] - batch.returns[mask]).pow(2).mean()
+    value_loss = (model.values(critic_features)[mask] - batch.returns[mask]).pow(2).mean()
     entropy = dist.entropy()[mask].mean()
     loss = policy_loss + config.value_coef * value_loss - config.entropy_coef * entropy
     with torch.no_grad():
@@ -45,7 +45,7 @@ def ppo_lstm_update(
     generator: torch.Generator,
 ) -> dict[str, float]:
     """Epochs of shuffled minibatches of sequences; the mean diagnostics of the last epoch."""
-    n_seq = len(batch.h0)
+    n_seq = len(batch.state0)
     minibatches = max(1, min(config.minibatches, n_seq))
     size = n_seq // minibatches
     last_epoch: list[dict[str, float]] = []

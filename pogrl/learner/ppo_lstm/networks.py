@@ -1,19 +1,29 @@
-"""A recurrent policy: an LSTM over the newest frame (flag, observation, previous action)."""
+"""A recurrent policy: an LSTM over the newest frame (flag, observation, previous action).
+
+The critic has an LSTM of its own (as Stable-Baselines3's RecurrentPPO by default), so the value
+loss does not swamp the policy's features. Actors advance both LSTMs, so that every chunk carries
+the state of each at its first new row; only the learner has the value head.
+"""
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
 
 from pogrl.proto import PolicySpec
 
-State = tuple[torch.Tensor, torch.Tensor]  # (h, c), each [n, lstm_hidden]
+State = torch.Tensor  # [n, 4, lstm_hidden]: policy h, policy c, critic h, critic c
+STATE_ROWS = 4
+
+
+def _run(lstm: nn.LSTM, frames: torch.Tensor, h: torch.Tensor, c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    out, (h_n, c_n) = lstm(frames, (h.unsqueeze(0).contiguous(), c.unsqueeze(0).contiguous()))
+    return out, torch.stack([h_n.squeeze(0), c_n.squeeze(0)], dim=1)
 
 
 class RecurrentPolicyNet(nn.Module):
-    """What actors run. `spec.input_dim` is one frame, `spec.lstm_hidden` the LSTM size."""
+    """What actors run. `spec.input_dim` is one frame, `spec.lstm_hidden` the size of each LSTM."""
 
     def __init__(self, spec: PolicySpec) -> None:
         super().__init__()
@@ -21,6 +31,7 @@ class RecurrentPolicyNet(nn.Module):
             raise ValueError(f"a recurrent policy needs lstm_hidden > 0 and kind categorical or gaussian, got {spec}")
         self.spec = spec
         self.lstm = nn.LSTM(spec.input_dim, spec.lstm_hidden, batch_first=True)
+        self.critic_lstm = nn.LSTM(spec.input_dim, spec.lstm_hidden, batch_first=True)
         self.head = nn.Linear(spec.lstm_hidden, spec.action_dim)
         nn.init.orthogonal_(self.head.weight, gain=0.01)
         nn.init.zeros_(self.head.bias)
@@ -28,13 +39,13 @@ class RecurrentPolicyNet(nn.Module):
             self.log_std = nn.Parameter(torch.zeros(spec.action_dim))
 
     def initial_state(self, n: int) -> State:
-        zeros = torch.zeros(n, self.spec.lstm_hidden)
-        return zeros, zeros.clone()
+        return torch.zeros(n, STATE_ROWS, self.spec.lstm_hidden)
 
-    def features(self, frames: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
-        """LSTM outputs [n, T, hidden] over frames [n, T, frame_dim] from state; and the last state."""
-        out, (h, c) = self.lstm(frames, (state[0].unsqueeze(0).contiguous(), state[1].unsqueeze(0).contiguous()))
-        return out, (h.squeeze(0), c.squeeze(0))
+    def features(self, frames: torch.Tensor, state: State) -> tuple[torch.Tensor, torch.Tensor, State]:
+        """Policy and critic LSTM outputs, each [n, T, hidden], over frames [n, T, frame_dim]; the last state."""
+        policy_out, policy_state = _run(self.lstm, frames, state[:, 0], state[:, 1])
+        critic_out, critic_state = _run(self.critic_lstm, frames, state[:, 2], state[:, 3])
+        return policy_out, critic_out, torch.cat([policy_state, critic_state], dim=1)
 
     def distribution(self, features: torch.Tensor) -> Distribution:
         out = self.head(features)
@@ -44,14 +55,14 @@ class RecurrentPolicyNet(nn.Module):
 
 
 class RecurrentActorCritic(nn.Module):
-    """The policy and a value head on the same LSTM features (trained together)."""
+    """The policy (with the critic's LSTM) and the value head on the critic's features."""
 
     def __init__(self, spec: PolicySpec) -> None:
         super().__init__()
         self.policy = RecurrentPolicyNet(spec)
         self.value_head = nn.Linear(spec.lstm_hidden, 1)
-        nn.init.orthogonal_(self.value_head.weight, gain=float(np.sqrt(1.0)))
+        nn.init.orthogonal_(self.value_head.weight, gain=1.0)
         nn.init.zeros_(self.value_head.bias)
 
-    def values(self, features: torch.Tensor) -> torch.Tensor:
-        return self.value_head(features).squeeze(-1)
+    def values(self, critic_features: torch.Tensor) -> torch.Tensor:
+        return self.value_head(critic_features).squeeze(-1)

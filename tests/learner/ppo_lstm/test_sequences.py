@@ -41,7 +41,7 @@ def test_learner_log_probs_equal_the_actors_before_any_update(task: str) -> None
     chunks = collect(actor, policy, 40, p=0.5)
     assert any(c.first_step > 0 and c.policy_state is not None for c in chunks)  # cut mid-episode
     batch = algo.make_batch(chunks, actor.layout, "acted")
-    features, _ = algo.policy.features(batch.frames, (batch.h0, batch.c0))
+    features, _, _ = algo.policy.features(batch.frames, batch.state0)
     log_probs = algo.policy.distribution(features).log_prob(batch.actions)
     torch.testing.assert_close(log_probs[batch.mask], batch.log_probs[batch.mask], atol=1e-5, rtol=1e-5)
     assert batch.size == sum(c.n_new for c in chunks) == 120

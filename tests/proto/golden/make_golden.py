@@ -23,6 +23,7 @@ if str(REPO) not in sys.path:  # run as a script from anywhere
 
 from pogrl.proto import (  # noqa: E402
     Command,
+    LearnerMetrics,
     Message,
     MixingState,
     NDArray,
@@ -155,6 +156,17 @@ def stats(run_id: str = RUN) -> Stats:
     )
 
 
+def learner_metrics(run_id: str = RUN) -> LearnerMetrics:
+    return LearnerMetrics(
+        v=1,
+        run_id=run_id,
+        learner_id="learner",
+        iteration=12,
+        time=1700000001.25,
+        record={"iteration": 12.0, "loss/policy": -0.5, "return_last40": None},
+    )
+
+
 def golden_messages() -> dict[str, Message]:
     """File stem -> the message the file holds."""
     return {
@@ -165,6 +177,7 @@ def golden_messages() -> dict[str, Message]:
         "sample_report": sample_report(),
         "command": command(),
         "stats": stats(),
+        "learner_metrics": learner_metrics(),
     }
 
 

@@ -1,0 +1,142 @@
+"""Soft actor-critic over the history input: twin Q with targets, learned temperature.
+
+One `update(batch)` is one gradient step of the critics, the policy and the temperature, taken
+together as in Algorithm 1 of the SAC paper (Haarnoja et al. 2018): all three losses use the
+pre-step networks and alpha, one backward pass gives every gradient (the losses touch disjoint
+parameters: the actor loss reads detached critic weights, the target is computed without
+gradients), the temperature gradient is written in closed form, and one fused Adam call steps
+everything. Then the targets move by polyak averaging. (SB3 steps the critics before computing the
+actor loss; the difference is one step of critic lag in the actor's gradient.) The twin critics are
+one fused module (`QEnsemble`) and the diagnostics leave the graph in one call.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import Any
+
+import numpy as np
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.replay import ReplayBatch, ReplayBuffer, ReplayMode
+from pogrl.learner.sac.config import SACConfig
+from pogrl.learner.sac.learning import actor_loss, critic_loss, critic_target, polyak_update, temperature_grad
+from pogrl.learner.sac.networks import QEnsemble, policy_spec, squashed_policy
+from pogrl.proto import PolicySpec
+
+DIAGNOSTICS = ("loss/critic", "loss/actor", "loss/alpha", "sac/alpha", "sac/q_mean", "sac/entropy")
+
+
+def _adam(params: list[torch.Tensor], lr: float) -> torch.optim.Adam:
+    try:  # the fused CPU kernel: one call per step for all tensors
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, ValueError):  # pragma: no cover - builds without the fused kernel
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+class SAC:
+    """SAC for continuous actions; `policy` is the acting network actors rebuild from `spec`.
+
+    `action_low`/`action_high` are the environment's bounds (default -1/1): the policy's squash maps
+    onto them, so the actor's clipping never bites. `seed` seeds the update's action noise.
+    """
+
+    def __init__(
+        self,
+        layout: HistoryLayout,
+        config: SACConfig,
+        action_low: np.ndarray | None = None,
+        action_high: np.ndarray | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.layout = layout
+        self.config = config
+        self.spec: PolicySpec = policy_spec(layout, config)  # raises ValueError for a discrete layout
+        self.policy = squashed_policy(self.spec, action_low, action_high)
+        a = layout.action_dim
+        self.critic = QEnsemble(layout.input_dim, a, config.hidden, config.activation)
+        self.critic_target = QEnsemble(layout.input_dim, a, config.hidden, config.activation)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.requires_grad_(False)
+        self.log_alpha = torch.full((1,), math.log(config.init_alpha), requires_grad=True)
+        self.target_entropy = -float(a) if config.target_entropy is None else float(config.target_entropy)
+        # one Adam for all three (same learning rate; Adam is per-parameter, so this is three Adams in one call)
+        self.optimizer = _adam([*self.policy.parameters(), *self.critic.parameters(), self.log_alpha], config.lr)
+        self.generator = torch.Generator().manual_seed(seed)
+        self.num_updates = 0
+        self._online = self.critic.params()
+        self._target = self.critic_target.params()
+        self._frozen = [t.detach() for t in self._online]  # share storage: always the current weights
+        self._noise = torch.empty(0)
+
+    @property
+    def alpha(self) -> float:
+        return float(self.log_alpha.detach().exp())
+
+    def updates_due(self, env_steps: int) -> int:
+        """Updates to run now so that `updates_per_step` per environment step after `learning_starts`."""
+        if env_steps <= self.config.learning_starts:
+            return 0
+        target = math.floor((env_steps - self.config.learning_starts) * self.config.updates_per_step)
+        return max(0, target - self.num_updates)
+
+    def sample(self, buffer: ReplayBuffer, rng: np.random.Generator, p_partial: float) -> ReplayBatch:
+        """A batch in the configured replay mode, with full-view critic histories if the critic is asymmetric."""
+        critic_mode: ReplayMode | None = "full" if self.config.critic_view == "full" else None
+        return buffer.sample(self.config.batch_size, rng, p_partial, self.config.replay_mode, critic_mode)
+
+    def draw_noise(self, n: int) -> torch.Tensor:
+        """[2n, action_dim] standard normals: rows :n for pi(s), rows n: for pi(s') (in that order)."""
+        shape = (2 * n, self.layout.action_dim)
+        if self._noise.shape != shape:
+            self._noise = torch.empty(shape)
+        return self._noise.normal_(generator=self.generator)
+
+    def update(self, batch: ReplayBatch) -> dict[str, float]:
+        """One gradient step of critics, policy and temperature; returns the diagnostics named in DIAGNOSTICS."""
+        n = len(batch)
+        noise = self.draw_noise(n)
+        alpha = self.log_alpha.detach().exp()
+        target = critic_target(self.policy, self.critic_target, batch.next_inputs, batch.critic_next_inputs,
+                               batch.rewards, batch.terminated, alpha, self.config.gamma, noise[n:])
+        q = self.critic(batch.critic_inputs, batch.actions)
+        pi_actions, pi_log_probs = self.policy.squashed_sample(batch.inputs, noise[:n])
+        q_pi = self.critic(batch.critic_inputs, pi_actions, self._frozen)  # no gradient to the critics
+        loss_q = critic_loss(q, target)
+        loss_pi = actor_loss(pi_log_probs, q_pi, alpha)
+        self.optimizer.zero_grad(set_to_none=False)
+        (loss_q + loss_pi).backward()  # disjoint parameters: one backward pass serves both losses
+        self.log_alpha.grad = temperature_grad(pi_log_probs, self.target_entropy)
+        self.optimizer.step()
+        self.num_updates += 1
+        if self.num_updates % self.config.target_update_interval == 0:
+            polyak_update(self._target, self._online, self.config.tau)
+        with torch.no_grad():
+            mean_log_prob = pi_log_probs.mean()
+            loss_alpha = -alpha[0].log() * (mean_log_prob + self.target_entropy)  # at the pre-step log_alpha
+            values = torch.stack([loss_q, loss_pi, loss_alpha, alpha[0], q.mean(), -mean_log_prob]).tolist()
+        return dict(zip(DIAGNOSTICS, values, strict=True))
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume: networks, targets, optimisers, log_alpha, counters, noise state."""
+        return {
+            "policy": self.policy.state_dict(),
+            "critic": self.critic.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "log_alpha": self.log_alpha.detach().clone(),
+            "optimizer": self.optimizer.state_dict(),
+            "num_updates": self.num_updates,
+            "generator": self.generator.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy.load_state_dict(state["policy"])
+        self.critic.load_state_dict(state["critic"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        with torch.no_grad():
+            self.log_alpha.copy_(state["log_alpha"])
+        self.optimizer.load_state_dict(copy.deepcopy(state["optimizer"]))  # torch would alias its tensors
+        self.num_updates = int(state["num_updates"])
+        self.generator.set_state(state["generator"])

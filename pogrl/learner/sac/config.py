@@ -1,0 +1,45 @@
+"""SAC settings; defaults are the paper's (supplementary table) and, where it is silent, SB3's."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from pogrl.learner.replay import REPLAY_MODES, ReplayMode
+
+CriticView = Literal["same", "full"]
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    hidden: tuple[int, ...] = (256, 256)  # hidden layer widths, policy and each Q network
+    activation: Literal["tanh", "relu"] = "relu"
+    lr: float = 3e-4  # Adam learning rate: policy, critics and temperature
+    batch_size: int = 256
+    buffer_size: int = 500_000  # replay row slots (see pogrl.learner.replay)
+    gamma: float = 0.99  # discount
+    tau: float = 0.005  # polyak factor of the target critics
+    target_update_interval: int = 1  # updates between target updates
+    updates_per_step: float = 1.0  # gradient steps per environment step
+    learning_starts: int = 10_000  # environment steps before the first update (SB3's default)
+    init_alpha: float = 1.0  # initial temperature (SB3's "auto" starts at 1.0)
+    target_entropy: float | None = None  # None: -action_dim
+    replay_mode: ReplayMode = "insert"  # how a sample's view is chosen (pogrl.learner.replay)
+    critic_view: CriticView = "same"  # "full": asymmetric critic, Q networks see the full-view history
+
+    def __post_init__(self) -> None:
+        for name in ("batch_size", "buffer_size", "target_update_interval"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be at least 1")
+        if not self.hidden or min(self.hidden) < 1:
+            raise ValueError(f"hidden must be positive widths, got {self.hidden}")
+        if self.learning_starts < 0 or self.updates_per_step <= 0:
+            raise ValueError("learning_starts must be >= 0 and updates_per_step > 0")
+        if not (0.0 < self.tau <= 1.0) or not (0.0 <= self.gamma <= 1.0):
+            raise ValueError(f"tau must be in (0, 1] and gamma in [0, 1], got {self.tau}, {self.gamma}")
+        if self.lr <= 0 or self.init_alpha <= 0:
+            raise ValueError("lr and init_alpha must be positive")
+        if self.replay_mode not in REPLAY_MODES:
+            raise ValueError(f"replay_mode must be one of {REPLAY_MODES}, got {self.replay_mode!r}")
+        if self.critic_view not in ("same", "full"):
+            raise ValueError(f"critic_view must be 'same' or 'full', got {self.critic_view!r}")

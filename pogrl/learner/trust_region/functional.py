@@ -1,0 +1,37 @@
+"""A PolicyNet as a function of one flat parameter vector (for gradients, FVPs and line searches)."""
+
+from __future__ import annotations
+
+import torch
+from torch.distributions import Categorical, Distribution, Independent, Normal
+from torch.func import functional_call
+
+from pogrl.learner.networks import PolicyNet
+from pogrl.learner.trust_region.flat import assign, flatten, unflatten
+
+
+class FlatPolicy:
+    """All of a PolicyNet's parameters, in `named_parameters` order, as one vector.
+
+    `distribution(flat, inputs)` is `PolicyNet.distribution` with the parameters taken from `flat`.
+    """
+
+    def __init__(self, policy: PolicyNet) -> None:
+        self.policy = policy
+        self.names = [name for name, _ in policy.named_parameters()]
+        self.params = [param for _, param in policy.named_parameters()]
+        self.shapes = [p.shape for p in self.params]
+
+    def get(self) -> torch.Tensor:
+        return flatten(self.params)
+
+    def set(self, flat: torch.Tensor) -> None:
+        assign(self.params, flat)
+
+    def distribution(self, flat: torch.Tensor, inputs: torch.Tensor) -> Distribution:
+        tensors = dict(zip(self.names, unflatten(flat, self.shapes), strict=True))
+        body = {name.removeprefix("body."): t for name, t in tensors.items() if name.startswith("body.")}
+        out = functional_call(self.policy.body, body, (inputs,), strict=True)
+        if self.policy.spec.kind == "categorical":
+            return Categorical(logits=out)
+        return Independent(Normal(out, tensors["log_std"].exp().expand_as(out)), 1)
