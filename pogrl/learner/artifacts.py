@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torch import nn
 
 from pogrl.actor.history import HistoryLayout
-from pogrl.learner.networks import PolicyNet
-from pogrl.learner.ppo_lstm.networks import RecurrentPolicyNet
+from pogrl.proto import PolicySpec
 
 POLICY_FILE = "policy.pt"
 METRICS_FILE = "metrics.jsonl"
@@ -24,10 +24,12 @@ def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
     os.replace(tmp, path)
 
 
-def save_policy(path: Path, policy: PolicyNet | RecurrentPolicyNet, layout: HistoryLayout, version: int) -> None:
+def save_policy(path: Path, policy: nn.Module, layout: HistoryLayout, version: int) -> None:
     """The acting policy with what is needed to rebuild its input: spec, history layout, version."""
     tmp = path.with_suffix(".tmp")
     spec = policy.spec
+    if not isinstance(spec, PolicySpec):
+        raise TypeError(f"{type(policy).__name__} carries no PolicySpec")
     torch.save(
         {
             "spec": {f: getattr(spec, f) for f in spec.__struct_fields__},

@@ -72,10 +72,10 @@ class ActorService:
 
     def can_act(self) -> bool:
         state, policy = self.mixing, self.policy
-        return (
-            state is not None and policy is not None and state.phase == "training" and not state.paused
-            and state.accepting and policy.version == state.policy_version
-        )
+        if state is None or policy is None:
+            return False
+        current = self.config.off_policy or policy.version == state.policy_version  # SAC acts on any version
+        return state.phase == "training" and not state.paused and state.accepting and current
 
     def run(self, stop: threading.Event) -> None:
         wake = threading.Event()

@@ -73,7 +73,10 @@ class Watch:
 def check_task(config: RunConfig) -> None:
     """Fail before starting anything if the task and its observation model do not fit together."""
     try:
-        task_layout(config.make_task(), config.policy_history_length)
+        task = config.make_task()
+        layout = task_layout(task, config.policy_history_length)
+        if config.off_policy and layout.discrete:
+            raise ValueError(f"{config.algo} supports continuous actions only; this task's are discrete")
     except (ValueError, TypeError) as error:
         raise RunFailedError(f"task {config.task!r}: {error}") from error
 

@@ -6,13 +6,17 @@ import logging
 import math
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+import numpy as np
 import torch
 
 from pogrl.actor.core import task_layout
 from pogrl.actor.history import HistoryLayout
+from pogrl.actor.tasks import Task
 from pogrl.learner.artifacts import (
     METRICS_FILE,
     POLICY_FILE,
@@ -23,9 +27,14 @@ from pogrl.learner.artifacts import (
 )
 from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.checkpoint import CHECKPOINT_FILE, load_checkpoint, save_checkpoint
+from pogrl.learner.copos import COPOS
+from pogrl.learner.core import LearnerCore
+from pogrl.learner.off_policy import OffPolicyLearner
 from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.learner.ppo import PPO
 from pogrl.learner.ppo_lstm import PPOLSTM
+from pogrl.learner.sac import SAC
+from pogrl.learner.trpo import TRPO
 from pogrl.learner.views import View
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, LearnerMetrics, ProtocolError, TrajectoryChunk, encode
 from pogrl.services.bus import Bus
@@ -39,9 +48,29 @@ _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acte
 
 
 def build_algorithm(config: RunConfig, layout: HistoryLayout) -> OnPolicyAlgorithm | SequenceAlgorithm:
+    """The on-policy algorithm of a run config."""
     if config.algo == "ppo-lstm":
         return PPOLSTM(layout, config.ppo_lstm)
+    if config.algo == "copos":
+        copos = config.copos
+        return COPOS(layout, copos if copos.total_steps else replace(copos, total_steps=config.steps))
+    if config.algo == "trpo":
+        return TRPO(layout, config.trpo)
     return PPO(layout, config.ppo)
+
+
+def build_core(config: RunConfig, learner_id: str, layout: HistoryLayout, task: Task) -> LearnerCore:
+    """The learner core of a run config: the rolling replay for SAC, batches for the rest."""
+    if config.off_policy:
+        space = task.make_env().action_space
+        if not isinstance(space, gym.spaces.Box):
+            raise ValueError(f"SAC supports continuous (Box) action spaces only; {config.task} has {space}")
+        sac = SAC(layout, config.sac, np.asarray(space.low), np.asarray(space.high), seed=config.seed)
+        return OffPolicyLearner(config.run_id, learner_id, layout, sac, config.steps, config.seed,
+                                discount=task.discount, iteration_updates=config.sac_iteration_updates,
+                                max_ahead_steps=config.sac_max_ahead_steps)
+    return OnPolicyLearner(config.run_id, learner_id, layout, build_algorithm(config, layout), config.steps,
+                           config.seed, discount=task.discount, view=_VIEWS[config.obs])
 
 
 class LearnerService:
@@ -58,10 +87,7 @@ class LearnerService:
         self.layout = task_layout(task, config.policy_history_length)
         self.schedule = config.make_schedule()
         torch.manual_seed(config.seed)
-        self.core = OnPolicyLearner(
-            config.run_id, process_id, self.layout, build_algorithm(config, self.layout), config.steps, config.seed,
-            discount=task.discount, view=_VIEWS[config.obs],
-        )
+        self.core = build_core(config, process_id, self.layout, task)
         self.rejections = RejectionLog("learner")
         self.metrics = MetricsWriter(run_dir / METRICS_FILE) if run_dir else None
         if resume:
@@ -106,8 +132,10 @@ class LearnerService:
         self.bus.publish(self.keys.weights, self._weights, reliable=True)
         self._report()
         last_report = time.monotonic()
+        was_accepting = self.core.accepting
         while not stop.is_set():
-            wake.wait(REPORT_INTERVAL_S)
+            if not self.core.has_work:
+                wake.wait(REPORT_INTERVAL_S)
             wake.clear()
             before = self.core.counters.accepted_samples
             for sample in chunks.inbox.drain():
@@ -128,12 +156,17 @@ class LearnerService:
                     stop.set()
                 elif command == "checkpoint":
                     self.checkpoint()
-            if not self.core.accepting and not self.core.done:
-                self._report()
-                self._update()
-                self._report()
+            accepting = self.core.accepting
+            if accepting != was_accepting:
+                self._report()  # pacing: tell the actors at once
                 last_report = time.monotonic()
-            elif self.core.counters.accepted_samples != before or time.monotonic() - last_report > 1.0:
+            if self.core.has_work:
+                if isinstance(self.core, OnPolicyLearner):
+                    self._report()  # not accepting: actors stop while the batch trains
+                self._work()
+            was_accepting = self.core.accepting
+            if (self.core.counters.accepted_samples != before or accepting != was_accepting
+                    or time.monotonic() - last_report > 1.0):
                 self._report()
                 last_report = time.monotonic()
             if self.core.done and not self.finished.is_set():
@@ -144,11 +177,16 @@ class LearnerService:
     def _report(self) -> None:
         self.bus.publish(self.keys.report, encode(self.core.report()), reliable=True)
 
-    def _update(self) -> None:
+    def _work(self) -> None:
         relabel_p = None
-        if self.config.obs == "guided" and self.config.guided_mode == "relabel":
-            relabel_p = self.schedule.p_partial(self.core.counters.accepted_samples - self.core.batch_samples)
-        metrics: dict[str, Any] = self.core.update(relabel_p)
+        core = self.core
+        if isinstance(core, OnPolicyLearner) and self.config.obs == "guided" and self.config.guided_mode == "relabel":
+            relabel_p = self.schedule.p_partial(core.counters.accepted_samples - core.batch_samples)
+        done = core.work(self.schedule.p_partial(core.counters.accepted_samples), relabel_p)
+        if done is not None:
+            self._publish_iteration(done)
+
+    def _publish_iteration(self, metrics: dict[str, Any]) -> None:
         metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
         metrics["time/wall_s"] = time.monotonic() - self._started
         self._weights = encode(self.core.weights())
@@ -190,8 +228,8 @@ class LearnerService:
     def _finish(self) -> None:
         self.checkpoint()
         if self.run_dir:
-            save_policy(self.run_dir / POLICY_FILE, self.core.algorithm.policy, self.layout,
-                        self.core.counters.policy_version)
+            policy, _ = self.core.policy_module()
+            save_policy(self.run_dir / POLICY_FILE, policy, self.layout, self.core.counters.policy_version)
             write_json_atomic(self.run_dir / SUMMARY_FILE, self.summary())
         self.finished.set()
         self._report()

@@ -10,8 +10,11 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from pogrl.actor.tasks import Task, make_task
+from pogrl.learner.copos import COPOSConfig
 from pogrl.learner.ppo import PPOConfig
 from pogrl.learner.ppo_lstm import PPOLSTMConfig
+from pogrl.learner.sac import SACConfig
+from pogrl.learner.trpo import TRPOConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 from pogrl.services.api.settings import ApiSettings
 
@@ -51,7 +54,7 @@ class RunConfig(_Frozen):
     mask: str | None = None  # dims zeroed in the partial view, e.g. "1,3" or "2-6"
     observation: list[dict[str, Any]] | None = None  # observation spec (stages), replaces the task's own
     task_options: dict[str, Any] = {}  # the task's own options (e.g. RockSample max_steps), validated by it
-    algo: Literal["ppo", "ppo-lstm"] = "ppo"
+    algo: Literal["ppo", "ppo-lstm", "copos", "trpo", "sac"] = "ppo"
     obs: Literal["full", "partial", "guided"] = "guided"  # which view is acted on and trained
     steps: int = Field(100_000, ge=1)  # sample budget of the run
     n_mix: int | None = Field(None, ge=1)  # guided: samples until p_partial reaches 1 (default steps/2)
@@ -66,6 +69,11 @@ class RunConfig(_Frozen):
     torch_threads: int = Field(1, ge=1)  # per process
     ppo: PPOConfig = PPOConfig()
     ppo_lstm: PPOLSTMConfig = PPOLSTMConfig()
+    copos: COPOSConfig = COPOSConfig()
+    trpo: TRPOConfig = TRPOConfig()
+    sac: SACConfig = SACConfig()
+    sac_iteration_updates: int = Field(1000, ge=1)  # SAC: updates per learner iteration (a weights broadcast)
+    sac_max_ahead_steps: int = Field(1000, ge=0)  # SAC: actors pause this many env steps ahead of the updates
     bus: BusSettings = BusSettings()
     api: ApiSettings = ApiSettings()  # the status/control API (docs/api.md)
     mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
@@ -86,6 +94,10 @@ class RunConfig(_Frozen):
         except (ValueError, TypeError) as error:
             raise ValueError(f"task {self.task!r}: {error}") from error
         return self
+
+    @property
+    def off_policy(self) -> bool:
+        return self.algo == "sac"
 
     @property
     def recurrent(self) -> bool:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from pogrl.services.launcher import train_in_process
+from pogrl.services.launcher import RunFailedError, train_in_process
 from pogrl.services.settings import build_config
 
 TASKS = [
@@ -56,3 +56,35 @@ def test_relabel_mode_acts_full_and_makes_each_batch_exactly_mixed(tmp_path: Pat
         n = record["batch_samples"]
         p = schedule.p_partial(record["global_samples"] - n)
         assert record["mix/partial_fraction"] == pytest.approx(round(n * p) / n)
+
+
+ALGORITHM_CASES = [
+    ("ppo", "cartpole", {"ppo": TINY_PPO}),
+    ("ppo-lstm", "cartpole", {"ppo_lstm": {"batch_steps": 64, "epochs": 1, "lstm_hidden": 8}}),
+    ("copos", "cartpole", {"copos": {"batch_steps": 64, "hidden": [8, 8], "vf_iters": 1}}),
+    ("copos", "gym:Pendulum-v1", {"copos": {"batch_steps": 64, "hidden": [8, 8], "vf_iters": 1}}),
+    ("trpo", "cartpole", {"trpo": {"batch_steps": 64, "hidden": [8, 8], "vf_iters": 1}}),
+    ("sac", "gym:Pendulum-v1", {"sac": {"hidden": [16, 16], "batch_size": 16, "learning_starts": 64,
+                                        "buffer_size": 2000}, "sac_iteration_updates": 32}),
+]
+
+
+@pytest.mark.parametrize("obs", ["full", "partial", "guided"])
+@pytest.mark.parametrize(("algo", "task", "settings"), ALGORITHM_CASES, ids=[f"{a}-{t}" for a, t, _ in ALGORITHM_CASES])
+def test_every_algorithm_runs_with_every_observation_setting(
+    algo: str, task: str, settings: dict[str, object], obs: str, tmp_path: Path
+) -> None:
+    config = build_config({"task": task, "algo": algo, "obs": obs, "steps": 256, "actors": 1, "envs_per_actor": 2,
+                           "chunk_rows": 16, "mixing_interval_s": 0.05, **settings})
+    summary = train_in_process(config, tmp_path)
+    assert summary["algo"] == algo
+    assert summary["global_samples"] >= 256
+    assert summary["iterations"] == summary["policy_version"] >= 1
+    assert summary["p_partial_final"] == {"full": 0.0, "partial": 1.0, "guided": 1.0}[obs]
+    assert (tmp_path / "policy.pt").exists()
+
+
+def test_sac_refuses_a_discrete_task(tmp_path: Path) -> None:
+    config = build_config({"task": "cartpole", "algo": "sac", "steps": 64, "actors": 1})
+    with pytest.raises(RunFailedError, match="continuous"):
+        train_in_process(config, tmp_path)

@@ -1,0 +1,172 @@
+"""What every learner core shares: exactly-once chunk accounting, episode returns, weights, reports."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.episodes import EpisodeTracker
+from pogrl.learner.networks import tensors_from_module
+from pogrl.proto import PROTOCOL_MAJOR, PolicySpec, PolicyWeights, ProtocolError, SampleReport, TrajectoryChunk
+
+
+@dataclass
+class Counters:
+    accepted_samples: int = 0
+    iteration: int = 0
+    policy_version: int = 0
+    duplicates: int = 0
+    dropped: Counter[str] = field(default_factory=Counter)
+
+
+class LearnerCore(ABC):
+    """The ledger of a learner; subclasses decide what to do with admitted chunks and when to update.
+
+    `accepting`, `done`, `work`, `state_dict` and `load_state_dict` come from the subclass.
+    """
+
+    def __init__(
+        self, run_id: str, learner_id: str, layout: HistoryLayout, target_samples: int, seed: int,
+        discount: float | None,
+    ) -> None:
+        self.run_id = run_id
+        self.learner_id = learner_id
+        self.layout = layout
+        self.target_samples = target_samples
+        self.generator = torch.Generator().manual_seed(seed)
+        self._rng = np.random.default_rng(seed)
+        self.counters = Counters()
+        self.episodes = EpisodeTracker(discount=discount if discount is not None else 1.0)
+        self.reports_discounted = discount is not None
+        self._seen: dict[str, set[int]] = {}
+
+    @property
+    @abstractmethod
+    def accepting(self) -> bool:
+        """Whether new samples are wanted now (the scheduler relays it to the actors)."""
+
+    @property
+    @abstractmethod
+    def done(self) -> bool:
+        """The budget is spent and every update it calls for has run."""
+
+    @abstractmethod
+    def policy_module(self) -> tuple[nn.Module, PolicySpec]:
+        """The acting policy and its spec, as published to actors."""
+
+    @property
+    @abstractmethod
+    def has_work(self) -> bool:
+        """Training is due now (the service then works before waiting for more messages)."""
+
+    @abstractmethod
+    def ingest(self, chunk: TrajectoryChunk) -> None:
+        """Take a decoded chunk; raise ProtocolError when it is not used."""
+
+    @abstractmethod
+    def work(self, p_partial: float, relabel_p: float | None = None) -> dict[str, float | None] | None:
+        """Do the training that is due; an iteration's metrics when one completed, else None."""
+
+    @abstractmethod
+    def state_dict(self) -> dict[str, Any]: ...
+
+    @abstractmethod
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+    def admit(self, chunk: TrajectoryChunk) -> None:
+        """Count a chunk once (raises ProtocolError 'duplicate' for a repeat) and its episode's return.
+
+        Episode returns count every chunk seen once, trained on or not: the episode happened.
+        """
+        seen = self._seen.setdefault(chunk.actor_id, set())
+        if chunk.seq in seen:
+            self.counters.duplicates += 1
+            raise ProtocolError("duplicate", f"chunk {chunk.actor_id}/{chunk.seq} already ingested")
+        seen.add(chunk.seq)
+        self.episodes.add(chunk)
+
+    def reject(self, reason: str) -> None:
+        """Count a message the service could not decode."""
+        self.counters.dropped[reason] += 1
+
+    def common_metrics(self) -> dict[str, float | None]:
+        metrics: dict[str, float | None] = {
+            "iteration": self.counters.iteration,
+            "policy_version": self.counters.policy_version,
+            "global_samples": self.counters.accepted_samples,
+            "episodes": self.episodes.completed,
+            "return_last40": _finite_or_none(self.episodes.mean_return()),
+            "discounted_return_last40": _finite_or_none(self.episodes.mean_discounted_return()),
+            "dropped/stale": self.counters.dropped["stale"],
+            "duplicates": self.counters.duplicates,
+        }
+        for view, value in self.episodes.mean_return_by_view().items():
+            metrics[f"return_last40/{view}"] = value
+        return metrics
+
+    def ledger_state(self, uncounted: int = 0) -> dict[str, Any]:
+        """Counters, episodes, seen chunks and RNG states; `uncounted` samples are left out of the count."""
+        counters = self.counters
+        return {
+            "counters": {
+                "accepted_samples": counters.accepted_samples - uncounted,
+                "iteration": counters.iteration,
+                "policy_version": counters.policy_version,
+                "duplicates": counters.duplicates,
+                "dropped": dict(counters.dropped),
+            },
+            "episodes": {"window": list(self.episodes.window), "completed": self.episodes.completed},
+            "seen": {actor: sorted(seqs) for actor, seqs in self._seen.items()},
+            "rng": {"torch": self.generator.get_state(), "numpy": self._rng.bit_generator.state,
+                    "torch_global": torch.get_rng_state()},
+        }
+
+    def load_ledger_state(self, state: dict[str, Any]) -> None:
+        c = state["counters"]
+        self.counters = Counters(c["accepted_samples"], c["iteration"], c["policy_version"], c["duplicates"],
+                                 Counter(c["dropped"]))
+        self.episodes.window.clear()
+        self.episodes.window.extend(state["episodes"]["window"])
+        self.episodes.completed = state["episodes"]["completed"]
+        self._seen = {actor: set(seqs) for actor, seqs in state["seen"].items()}
+        self.generator.set_state(state["rng"]["torch"])
+        self._rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch_global"])
+
+    def weights(self) -> PolicyWeights:
+        module, spec = self.policy_module()
+        return PolicyWeights(
+            v=PROTOCOL_MAJOR,
+            run_id=self.run_id,
+            version=self.counters.policy_version,
+            iteration=self.counters.iteration,
+            spec=spec,
+            tensors=tensors_from_module(module),
+        )
+
+    def report(self) -> SampleReport:
+        return SampleReport(
+            v=PROTOCOL_MAJOR,
+            run_id=self.run_id,
+            learner_id=self.learner_id,
+            accepted_samples=self.counters.accepted_samples,
+            iteration=self.counters.iteration,
+            policy_version=self.counters.policy_version,
+            accepting=self.accepting,
+            done=self.done,
+            episodes=self.episodes.completed,
+            return_last40=self.episodes.mean_return(),
+            dropped=dict(self.counters.dropped),
+            duplicates=self.counters.duplicates,
+        )
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return None if value is None or not np.isfinite(value) else value

@@ -1,0 +1,108 @@
+"""The off-policy learner core: every admitted chunk goes into the replay; SAC updates keep pace."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from torch import nn
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.core import LearnerCore
+from pogrl.learner.replay import ReplayBuffer
+from pogrl.learner.sac import SAC
+from pogrl.proto import PolicySpec, TrajectoryChunk
+
+UPDATES_PER_WORK = 4  # gradient steps per call of `work`: the service drains its inbox and reports between
+
+
+class OffPolicyLearner(LearnerCore):
+    """SAC on a rolling replay; a policy version (and a metrics record) every `iteration_updates` updates.
+
+    Pacing: `accepting` turns false while the actors are more than `max_ahead_steps` environment
+    steps ahead of the updates they call for, so adding actors never changes the update-to-data ratio.
+    """
+
+    def __init__(
+        self,
+        run_id: str,
+        learner_id: str,
+        layout: HistoryLayout,
+        algorithm: SAC,
+        target_samples: int,
+        seed: int,
+        discount: float | None = None,
+        iteration_updates: int = 1000,
+        max_ahead_steps: int = 1000,
+    ) -> None:
+        super().__init__(run_id, learner_id, layout, target_samples, seed, discount)
+        self.algorithm = algorithm
+        self.replay = ReplayBuffer(layout, algorithm.config.buffer_size)
+        self.iteration_updates = iteration_updates
+        self.max_ahead_steps = max_ahead_steps
+        self._iteration_started = time.perf_counter()
+        self._last: dict[str, float] = {}
+
+    def policy_module(self) -> tuple[nn.Module, PolicySpec]:
+        return self.algorithm.policy, self.algorithm.spec
+
+    def _steps_ahead(self) -> float:
+        """Environment steps taken beyond what the updates run so far have consumed."""
+        return self.algorithm.updates_due(self.counters.accepted_samples) / self.algorithm.config.updates_per_step
+
+    @property
+    def accepting(self) -> bool:
+        return self.counters.accepted_samples < self.target_samples and self._steps_ahead() <= self.max_ahead_steps
+
+    @property
+    def done(self) -> bool:
+        return self.counters.accepted_samples >= self.target_samples and self.algorithm.updates_due(
+            self.counters.accepted_samples) == 0
+
+    @property
+    def has_work(self) -> bool:
+        """Updates are due and the replay can serve a batch (after a resume it refills first)."""
+        return (self.algorithm.updates_due(self.counters.accepted_samples) > 0
+                and len(self.replay) >= self.algorithm.config.batch_size)
+
+    def ingest(self, chunk: TrajectoryChunk) -> None:
+        """Every chunk seen once enters the replay, whatever policy version acted it."""
+        self.admit(chunk)
+        self.replay.add_chunk(chunk)
+        self.counters.accepted_samples += chunk.n_new
+
+    def work(self, p_partial: float, relabel_p: float | None = None) -> dict[str, float | None] | None:
+        """Up to UPDATES_PER_WORK due updates; the metrics when an iteration's updates are complete."""
+        if len(self.replay) < self.algorithm.config.batch_size:
+            return None
+        due = min(self.algorithm.updates_due(self.counters.accepted_samples), UPDATES_PER_WORK)
+        for _ in range(due):
+            self._last = self.algorithm.update(self.algorithm.sample(self.replay, self._rng, p_partial))
+            if self.algorithm.num_updates % self.iteration_updates == 0:
+                return self._close_iteration(p_partial)
+        if self.done and self.algorithm.num_updates > self.counters.iteration * self.iteration_updates:
+            return self._close_iteration(p_partial)  # the last, shorter iteration
+        return None
+
+    def _close_iteration(self, p_partial: float) -> dict[str, float | None]:
+        self.counters.iteration += 1
+        self.counters.policy_version += 1
+        metrics: dict[str, float | None] = dict(self._last)
+        metrics.update(self.common_metrics())
+        now = time.perf_counter()
+        metrics["updates"] = self.algorithm.num_updates
+        metrics["replay/transitions"] = len(self.replay)
+        metrics["mix/sample_p_partial"] = p_partial
+        metrics["time/iteration_s"] = now - self._iteration_started
+        metrics["updates_per_s"] = self.iteration_updates / max(now - self._iteration_started, 1e-9)
+        self._iteration_started = now
+        return metrics
+
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimiser, temperature and counters; the replay is not kept (it refills on resume)."""
+        return {"algorithm": self.algorithm.state_dict(), **self.ledger_state()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.algorithm.load_state_dict(state["algorithm"])
+        self.load_ledger_state(state)
+
