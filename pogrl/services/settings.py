@@ -17,6 +17,7 @@ from pogrl.learner.sac import SACConfig
 from pogrl.learner.trpo import TRPOConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 from pogrl.services.api.settings import ApiSettings
+from pogrl.services.bus_security import BusSecurity
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
 
@@ -31,6 +32,7 @@ class BusSettings(_Frozen):
     listen: list[str] = []  # endpoints to listen on (routers and peers)
     multicast_scouting: bool = False  # off: every endpoint is explicit
     connect_timeout_s: float = Field(10.0, gt=0)  # how long a client tries before failing
+    security: BusSecurity = BusSecurity()  # TLS, user/password, access control (docs/deploy.md)
 
     @field_validator("connect", "listen")
     @classmethod

@@ -13,6 +13,7 @@ import zenoh
 
 from pogrl.services.bus import Closeable, Inbox, LivelinessCallback, Sample, Subscription
 from pogrl.services.settings import BusSettings
+from pogrl.services.zenoh_security import security_inserts
 
 
 def zenoh_config(settings: BusSettings) -> zenoh.Config:
@@ -25,6 +26,8 @@ def zenoh_config(settings: BusSettings) -> zenoh.Config:
         config.insert_json5("connect/endpoints", json.dumps(settings.connect))
     if settings.mode == "client":
         config.insert_json5("connect/timeout_ms", json.dumps(int(settings.connect_timeout_s * 1000)))
+    for key, value in security_inserts(settings):
+        config.insert_json5(key, value)
     return config
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from pogrl.learner.minibatches import minibatch_epochs
 from pogrl.learner.ppo.config import PPOConfig
 from pogrl.learner.ppo.networks import ActorCritic
 from pogrl.learner.rollout import RolloutBatch
@@ -44,18 +45,7 @@ def ppo_update(
     generator: torch.Generator,
 ) -> dict[str, float]:
     """Epochs of shuffled minibatches; returns the mean of each diagnostic over the last epoch."""
-    n = batch.size
-    minibatches = max(1, min(config.minibatches, n))  # a last batch may hold fewer samples than minibatches
-    size = max(1, n // minibatches)
-    last_epoch: list[dict[str, float]] = []
-    for epoch in range(config.epochs):
-        order = torch.randperm(n, generator=generator)
-        for start in range(0, size * minibatches, size):
-            loss, info = ppo_loss(model, batch.subset(order[start : start + size]), config)
-            optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
-            optimizer.step()
-            if epoch == config.epochs - 1:
-                last_epoch.append(info)
-    return {key: sum(info[key] for info in last_epoch) / len(last_epoch) for key in last_epoch[0]}
+    return minibatch_epochs(
+        batch.size, config.minibatches, config.epochs, generator,
+        lambda idx: ppo_loss(model, batch.subset(idx), config), model, optimizer, config.max_grad_norm,
+    )

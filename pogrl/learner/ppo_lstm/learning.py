@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from pogrl.learner.minibatches import minibatch_epochs
 from pogrl.learner.ppo_lstm.batch import SequenceBatch
 from pogrl.learner.ppo_lstm.config import PPOLSTMConfig
 from pogrl.learner.ppo_lstm.networks import RecurrentActorCritic
@@ -45,18 +46,7 @@ def ppo_lstm_update(
     generator: torch.Generator,
 ) -> dict[str, float]:
     """Epochs of shuffled minibatches of sequences; the mean diagnostics of the last epoch."""
-    n_seq = len(batch.state0)
-    minibatches = max(1, min(config.minibatches, n_seq))
-    size = n_seq // minibatches
-    last_epoch: list[dict[str, float]] = []
-    for epoch in range(config.epochs):
-        order = torch.randperm(n_seq, generator=generator)
-        for start in range(0, size * minibatches, size):
-            loss, info = ppo_lstm_loss(model, batch.subset(order[start : start + size]), config)
-            optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
-            optimizer.step()
-            if epoch == config.epochs - 1:
-                last_epoch.append(info)
-    return {key: sum(info[key] for info in last_epoch) / len(last_epoch) for key in last_epoch[0]}
+    return minibatch_epochs(
+        len(batch.state0), config.minibatches, config.epochs, generator,
+        lambda idx: ppo_lstm_loss(model, batch.subset(idx), config), model, optimizer, config.max_grad_norm,
+    )

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 import pytest
 import torch
@@ -15,14 +13,6 @@ from pogrl.learner.networks import tensors_from_module
 from pogrl.learner.replay import ReplayBuffer
 from pogrl.learner.sac import DIAGNOSTICS, SAC, SACConfig
 from pogrl.proto import PROTOCOL_MAJOR, Decoder, PolicyWeights, TrajectoryChunk, encode
-
-
-@pytest.fixture(autouse=True)
-def one_thread() -> Iterator[None]:
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def publish(sac: SAC, version: int) -> ActingPolicy:

@@ -1,4 +1,4 @@
-"""One torch thread per test: these tests are small and the machine is shared (2 cores)."""
+"""One torch thread per learner test: these tests are small and the machine is shared (2 cores)."""
 
 from __future__ import annotations
 
