@@ -27,19 +27,19 @@ def incarnation_base() -> int:
     return time.time_ns() // 1_000
 
 
-def actor_seed(run_seed: int, actor_index: int) -> int:
-    """Distinct, reproducible seeds per actor."""
-    return run_seed * 1_000 + actor_index
+def actor_seed(run_seed: int, actor_index: int, restart: int = 0) -> int:
+    """Distinct, reproducible seeds per actor and per restart (a restarted actor plays new episodes)."""
+    return (run_seed * 1_000 + actor_index) * 1_000 + restart
 
 
 class ActorService:
-    def __init__(self, bus: Bus, config: RunConfig, process_id: str, actor_index: int) -> None:
+    def __init__(self, bus: Bus, config: RunConfig, process_id: str, actor_index: int, restart: int = 0) -> None:
         torch.set_num_threads(config.torch_threads)
         self.bus = bus
         self.config = config
         self.process_id = process_id
         self.keys = Keys(config.run_id)
-        seed = actor_seed(config.seed, actor_index)
+        seed = actor_seed(config.seed, actor_index, restart)
         self.seed = seed
         settings = ActorSettings(config.run_id, process_id, config.envs_per_actor, config.policy_history_length,
                                  config.chunk_rows, seed, id_base=incarnation_base())
@@ -48,6 +48,17 @@ class ActorService:
         self.policy: AnyActingPolicy | None = None
         self.mixing: MixingState | None = None
         self._weights_decoder = Decoder(PolicyWeights)
+        self._learners: set[str] = set()
+        self._learners_lock = threading.Lock()
+
+    def _on_learner(self, key: str, alive: bool) -> None:
+        with self._learners_lock:
+            (self._learners.add if alive else self._learners.discard)(key)
+
+    @property
+    def learner_alive(self) -> bool:
+        with self._learners_lock:
+            return bool(self._learners)
 
     def _take_weights(self, payload: bytes) -> None:
         try:
@@ -75,7 +86,7 @@ class ActorService:
         if state is None or policy is None:
             return False
         current = self.config.off_policy or policy.version == state.policy_version  # SAC acts on any version
-        return state.phase == "training" and not state.paused and state.accepting and current
+        return state.phase == "training" and not state.paused and state.accepting and current and self.learner_alive
 
     def run(self, stop: threading.Event) -> None:
         wake = threading.Event()
@@ -85,6 +96,7 @@ class ActorService:
         mixing_decoder, command_decoder = Decoder(MixingState), Decoder(Command)
         stats = StatsPublisher(self.bus, self.keys, "actor", self.process_id, self.config.stats_interval_s)
         self.bus.token(self.keys.alive("actor", self.process_id))
+        self.bus.watch_alive(self.keys.all_alive("learner"), self._on_learner)  # no learner: actors pause
         for payload in self.bus.query(self.keys.weights, WEIGHTS_QUERY_TIMEOUT_S):
             self._take_weights(payload)
         chunk_key = self.keys.chunk(self.process_id)

@@ -13,11 +13,13 @@ import typer
 
 from pogrl.services.bus import Bus
 from pogrl.services.cli_api import register
+from pogrl.services.cli_cluster import register as register_cluster
 from pogrl.services.settings import BusSettings, ConfigError, RunConfig, load_config
 from pogrl.services.worker import install_stop_signals, watch_parent
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL with guided observability.")
 register(app)
+register_cluster(app)
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]
@@ -100,16 +102,19 @@ def train(
 @app.command()
 def router(
     listen: Annotated[list[str], typer.Option("--listen", help="Endpoint to listen on.")],
+    config: ConfigOpt = None,
     parent_pid: ParentOpt = None,
 ) -> None:
-    """A Zenoh router for a run's sessions."""
+    """A Zenoh router for a run's sessions (with --config: the run's bus security)."""
+    from pogrl.services.bus_security import BusSecurity
     from pogrl.services.router_service import run_router
 
+    security = _config(config).bus.security if config else BusSecurity()
     stop = threading.Event()
     install_stop_signals(stop)
     if parent_pid:
         watch_parent(parent_pid, stop)
-    run_router(listen, stop)
+    run_router(listen, stop, security)
 
 
 @app.command()
@@ -145,6 +150,7 @@ def actor(
     config: ConfigOpt = None,
     connect: ConnectOpt = None,
     index: Annotated[int, typer.Option(help="Actor index: names it and seeds it.")] = 0,
+    restart: Annotated[int, typer.Option(help="How many times this actor was restarted (reseeds it).")] = 0,
     parent_pid: ParentOpt = None,
 ) -> None:
     """An actor: steps environments, publishes chunks."""
@@ -152,7 +158,7 @@ def actor(
 
     run_config = _config(config)
     _serve(_bus_settings(run_config, connect), parent_pid,
-           lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index).run(stop))
+           lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index, restart).run(stop))
 
 
 def main() -> None:

@@ -21,7 +21,8 @@ from pogrl.services.processes import ProcessGroup
 from pogrl.services.progress import Progress
 from pogrl.services.scheduler_service import SchedulerService
 from pogrl.services.settings import BusSettings, RunConfig, dump_config, load_config
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.supervisor import ActorSupervisor
+from pogrl.services.zenoh_bus import connect_when_ready
 
 CONFIG_FILE = "config.yaml"
 POLL_S = 0.2
@@ -125,22 +126,27 @@ def train_processes(
     keys = Keys(config.run_id)
     bar = Progress(config.steps, progress)
     try:
-        group.start("router", ["router", "--listen", endpoint])
-        bus = ZenohBus(BusSettings(mode="client", connect=[endpoint]))
+        router = group.start("router", ["router", "--listen", endpoint])
+        bus = connect_when_ready(BusSettings(mode="client", connect=[endpoint]), lambda: router.process.poll() is None)
         try:
             watch = Watch(bus, keys)
             group.start("scheduler", ["scheduler", *common])
             if api_port is not None:
                 group.start("api", ["api", *common, "--api-port", str(api_port)])
             group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *(["--resume"] if resume else [])])
-            for index in range(config.actors):
-                group.start(f"actor-{index}", ["actor", *common, "--index", str(index)])
+            actors = ActorSupervisor(
+                group, lambda i, restart: ["actor", *common, "--index", str(i), "--restart", str(restart)],
+                config.actors)
+            actors.start()
             while not watch.done:
                 watch.poll(POLL_S)
                 bar.update(watch.mixing, watch.report)
                 dead = [c.name for c in group.exited() if c.name in ("router", "scheduler", "learner")]
                 if dead:
                     raise RunFailedError(f"{', '.join(dead)} exited early; see {group.log_dir}")
+                actors.poll()
+                if actors.all_down:
+                    raise RunFailedError(f"every actor crashed past its restart budget; see {group.log_dir}")
             bar.update(watch.mixing, watch.report)
             send_stop(bus, keys)
         finally:

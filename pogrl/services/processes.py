@@ -36,6 +36,12 @@ class ProcessGroup:
         self.children.append(child)
         return child
 
+    def replace(self, child: Child, args: list[str]) -> Child:
+        """Start `args` under the name of an exited child, in its place."""
+        child.log.close()
+        self.children.remove(child)
+        return self.start(child.name, args)
+
     def exited(self) -> list[Child]:
         return [c for c in self.children if c.process.poll() is not None]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -122,3 +123,19 @@ class ZenohBus:
     def _own(self, handle: Closeable) -> Closeable:
         self._owned.append(handle)
         return handle
+
+
+def connect_when_ready(settings: BusSettings, peer_alive: Callable[[], bool], timeout_s: float = 120.0) -> ZenohBus:
+    """A client session, retried while the router it connects to is still starting.
+
+    Starting a Python process on a loaded machine can take longer than one connect timeout; this
+    gives up only when `peer_alive()` turns false or `timeout_s` has passed.
+    """
+    deadline = time.monotonic() + timeout_s
+    attempt = settings.model_copy(update={"connect_timeout_s": min(settings.connect_timeout_s, 2.0)})
+    while True:
+        try:
+            return ZenohBus(attempt)
+        except zenoh.ZError:
+            if not peer_alive() or time.monotonic() > deadline:
+                raise

@@ -78,8 +78,8 @@ def security_values(settings: BusSettings, environ: Mapping[str, str] | None = N
             raise BusSecurityError("bus.security.tls: a listening session needs certificate and private_key")
         elif connects and tls.mtls:
             raise BusSecurityError("bus.security.tls.mtls: a connecting session needs certificate and private_key")
-    credentials = resolve_password(security, environ)
-    if credentials is not None and connects:
+    credentials = resolve_password(security, environ) if connects else None
+    if credentials is not None:
         values["transport/auth/usrpwd/user"], values["transport/auth/usrpwd/password"] = credentials
     if security.usrpwd is not None and security.usrpwd.dictionary_file is not None and listens:
         values["transport/auth/usrpwd/dictionary_file"] = str(security.usrpwd.dictionary_file)

@@ -16,3 +16,4 @@ class Task:
     make_env: Callable[[], gym.Env]  # an environment whose observations are the full state
     make_observation_model: Callable[[], ObservationModel]  # one per environment instance
     discount: float | None = None  # the task's own discount for reporting (None: undiscounted)
+    baselines: tuple[tuple[str, float], ...] = ()  # named reference returns, e.g. ("exit-only", 8.57)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pogrl.services.experiment.schema import GridConfig, GridError, Override, _match
+from pogrl.services.experiment.schema import GridConfig, GridError, Override, matches
 from pogrl.services.settings import ConfigError, RunConfig, build_config
 
 CELLS_FILE = "cells.json"  # the expanded grid, written into the experiment directory
@@ -75,7 +75,9 @@ def run_id(grid: str, task: str, method: str, seed: int) -> str:
     return f"{text[:53]}.{digest}"
 
 
-def _cell_data(grid: GridConfig, task: str, algo: str, obs: str, seed: int, override: Override | None) -> dict[str, Any]:
+def _cell_data(
+    grid: GridConfig, task: str, algo: str, obs: str, seed: int, override: Override | None
+) -> dict[str, Any]:
     data = deep_merge(grid.base, grid.task_overrides.get(task, {}))
     data = deep_merge(data, grid.algo_overrides.get(algo, {}))
     data.update(task=task, algo=algo, obs=obs, seed=seed)
@@ -106,7 +108,7 @@ def expand(grid: GridConfig, check: bool = True) -> list[Cell]:
                 for variant in variants:
                     for seed in grid.axes.seed_list:
                         values = {"task": task, "algo": algo, "obs": obs, "seed": seed}
-                        if any(_match(rule, values) for rule in grid.exclude):
+                        if any(matches(rule, values) for rule in grid.exclude):
                             continue
                         if variant is not None and not variant.applies(values):
                             continue

@@ -212,10 +212,13 @@ def run_grid(
     resume: bool = False,
     progress: bool = True,
     run_cell: RunCell | None = None,
+    retries: int = 1,
 ) -> GridResult:
     """Run every unfinished cell; returns each cell's outcome. Ctrl-C stops every child, then re-raises.
 
-    `run_cell` replaces the in-process runner (tests); it implies in_process.
+    `run_cell` replaces the in-process runner (tests); it implies in_process. A failed cell is
+    started again from scratch up to `retries` times (a service that could not start on a busy
+    machine is the usual cause); the last failure is what the result reports.
     """
     if parallel < 1:
         raise ValueError("parallel must be at least 1")
@@ -232,9 +235,9 @@ def run_grid(
     bar = tqdm(total=total, disable=not progress, unit="step", unit_scale=True, desc=grid.name, dynamic_ncols=True)
     try:
         if in_process or run_cell is not None:
-            _run_inline(result, todo, out, run_cell or _in_process, bar)
+            _run_inline(result, todo, out, run_cell or _in_process, bar, retries)
         else:
-            _run_children(result, todo, out, parallel, bar)
+            _run_children(result, todo, out, parallel, bar, retries)
     finally:
         bar.close()
     return result
@@ -249,28 +252,38 @@ def _show(bar: tqdm[Any], result: GridResult, running: dict[Path, CellResult] | 
     bar.refresh()
 
 
-def _run_inline(result: GridResult, todo: list[CellResult], out: Path, run_cell: RunCell, bar: tqdm[Any]) -> None:
+def _run_inline(
+    result: GridResult, todo: list[CellResult], out: Path, run_cell: RunCell, bar: tqdm[Any], retries: int
+) -> None:
     _show(bar, result)
     for item in todo:
-        run_dir = out / item.cell.path
-        prepare(run_dir, item.cell.config, item.state)
-        started = time.monotonic()
-        try:
-            run_cell(item.cell.config, run_dir, item.state is CellState.RESUME)
-            item.status = "finished"
-        except KeyboardInterrupt:
-            item.status = "interrupted"
-            raise
-        except Exception as error:  # one failed cell does not stop the grid
-            item.status, item.detail = "failed", f"{type(error).__name__}: {error}"
-        finally:
-            item.wall_s = time.monotonic() - started
+        for attempt in range(retries + 1):
+            if attempt:
+                item.state = CellState.FRESH
+            run_dir = out / item.cell.path
+            prepare(run_dir, item.cell.config, item.state)
+            started = time.monotonic()
+            try:
+                run_cell(item.cell.config, run_dir, item.state is CellState.RESUME)
+                item.status = "finished"
+            except KeyboardInterrupt:
+                item.status = "interrupted"
+                raise
+            except Exception as error:  # one failed cell does not stop the grid
+                item.status, item.detail = "failed", f"{type(error).__name__}: {error}"
+            finally:
+                item.wall_s = time.monotonic() - started
+            if item.status == "finished":
+                break
         _show(bar, result)
 
 
-def _run_children(result: GridResult, todo: list[CellResult], out: Path, parallel: int, bar: tqdm[Any]) -> None:
+def _run_children(
+    result: GridResult, todo: list[CellResult], out: Path, parallel: int, bar: tqdm[Any], retries: int
+) -> None:
     done: queue.Queue[_Child] = queue.Queue()
     pending = list(todo)
+    attempts = {id(item): 0 for item in todo}
     running: dict[Path, _Child] = {}
     try:
         while pending or running:
@@ -295,6 +308,10 @@ def _run_children(result: GridResult, todo: list[CellResult], out: Path, paralle
             else:
                 item.status = "failed"
                 item.detail = f"exit code {code}; last output:\n{_tail(child.run_dir / LOG_FILE)}"
+                attempts[id(item)] += 1
+                if attempts[id(item)] <= retries:
+                    item.status, item.state = "pending", CellState.FRESH
+                    pending.append(item)
         _show(bar, result)
     except BaseException:
         _stop_children(list(running.values()))

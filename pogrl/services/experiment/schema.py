@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -50,7 +51,7 @@ class Axes(_Frozen):
         return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
 
 
-def _match(rule: dict[str, Any], values: dict[str, Any]) -> bool:
+def matches(rule: Mapping[Any, Any], values: Mapping[str, Any]) -> bool:
     """A rule {key: value or [values]} matches when every key's value is among the rule's."""
     for key, wanted in rule.items():
         options = wanted if isinstance(wanted, list) else [wanted]
@@ -75,7 +76,7 @@ class Override(_Frozen):
         return value
 
     def applies(self, values: dict[str, Any]) -> bool:
-        return _match(self.match, values)
+        return matches(self.match, values)
 
 
 class GridConfig(_Frozen):
@@ -127,4 +128,5 @@ def parse_grid(data: dict[str, Any], source: str = "grid") -> GridConfig:
     try:
         return GridConfig.model_validate(data)
     except ValidationError as error:
-        raise GridError(f"{source}: {format_validation_error(error).replace('invalid config', 'invalid grid')}") from error
+        message = format_validation_error(error).replace("invalid config", "invalid grid", 1)
+        raise GridError(f"{source}: {message}") from error

@@ -24,4 +24,11 @@ def rocksample_task(task_id: str, options: RockSampleOptions, board: tuple[int, 
         raise ValueError(f"task {task_id!r}: option 'layout' is required (size, start, rocks)")
     hidden = tuple(range(layout.num_rocks))
     env = partial(RockSampleEnv, layout, options.max_steps)
-    return Task(task_id, env, partial(Mask, hidden), discount=DISCOUNT)
+    return Task(task_id, env, partial(Mask, hidden), discount=DISCOUNT,
+                baselines=(("exit-only", exit_only_return(layout)),))
+
+
+def exit_only_return(layout: RockSampleLayout) -> float:
+    """Discounted return of walking straight east off the board: the value of gathering no information
+    (10 * 0.95^3 = 8.57 on RS(4,4), 10 * 0.95^4 = 8.15 on RS(5,7))."""
+    return 10.0 * DISCOUNT ** (layout.size - 1 - layout.start[0])

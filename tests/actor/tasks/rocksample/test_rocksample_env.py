@@ -130,3 +130,10 @@ def test_rs78_layout() -> None:
     obs, _ = env.reset(seed=0)
     assert obs.shape == (8 + 7 + 7 + 1,)
     assert env.unwrapped.agent_position == (0, 3)
+
+
+def test_exit_only_baseline_is_published_with_the_task() -> None:
+    from pogrl.actor.tasks import make_task
+
+    assert dict(make_task("rocksample-4-4").baselines)["exit-only"] == pytest.approx(10 * 0.95**3)
+    assert dict(make_task("rocksample-5-7").baselines)["exit-only"] == pytest.approx(10 * 0.95**4)

@@ -1,0 +1,192 @@
+"""Peers: Stable-Baselines3 PPO and SAC, sb3-contrib TRPO and RecurrentPPO on our registered tasks.
+
+Same tasks (gymnasium ids pogrl/...-v0, `view=partial` or `full`), the same history input as our
+policies (`HistoryObservation`: 4 frames of [flag, observation, previous action]; RecurrentPPO reads
+one frame, as our PPO-LSTM does), the paper's budgets and settings (supplementary table), and one
+summary.json + metrics.jsonl per seed in the experiment layout, so `pogrl report DIR` shows them as
+peer rows:
+
+    DIR/TASK/sb3-ALGO-VIEW/seed-N/{summary.json, metrics.jsonl, config.json}
+
+    python benchmarks/peers_sb3.py --out runs/experiments/table2-partial --tasks hopper --algos ppo,sac --seeds 5
+    python benchmarks/peers_sb3.py --out /tmp/peers --tasks rocksample-4-4 --algos ppo --seeds 1 --steps 512 --quick
+
+SB3 cannot train guided (it has no second view); only full and partial runs exist for peers.
+A finished seed (summary.json present) is skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import deque
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+import pogrl.actor.tasks  # noqa: F401  (registers pogrl/* ids)
+from pogrl.actor.tasks import make_task
+from pogrl.actor.tasks.registration import ENVIRONMENTS
+from pogrl.learner.sac.config import SACConfig
+from pogrl.services.report.paper import paper_steps
+
+GYM_IDS = {task: env_id for env_id, task in ENVIRONMENTS.items()}
+ALGOS = ("ppo", "sac", "trpo", "ppo-lstm")  # ppo-lstm: sb3-contrib RecurrentPPO
+MUJOCO = {"halfcheetah", "hopper", "inverted-double-pendulum", "reacher", "swimmer", "walker2d"}
+WINDOW = 40
+
+
+class EpisodeLog(gym.Wrapper[Any, Any, Any, Any]):
+    """Returns (and discounted returns) of completed episodes, and a step counter."""
+
+    def __init__(self, env: gym.Env[Any, Any], discount: float | None) -> None:
+        super().__init__(env)
+        self.discount = discount
+        self.returns: deque[float] = deque(maxlen=WINDOW)
+        self.discounted: deque[float] = deque(maxlen=WINDOW)
+        self.episodes = 0
+        self.samples = 0
+        self._total = self._disc = 0.0
+        self._t = 0
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        self._total = self._disc = 0.0
+        self._t = 0
+        return self.env.reset(**kwargs)
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        r = float(reward)
+        self._total += r
+        self._disc += r * (self.discount or 1.0) ** self._t
+        self._t += 1
+        self.samples += 1
+        if terminated or truncated:
+            self.returns.append(self._total)
+            self.discounted.append(self._disc)
+            self.episodes += 1
+        return obs, reward, terminated, truncated, info
+
+    def record(self) -> dict[str, Any]:
+        record: dict[str, Any] = {
+            "global_samples": self.samples, "episodes": self.episodes,
+            "return_last40": float(np.mean(self.returns)) if self.returns else None,
+        }
+        if self.discount is not None:
+            record["discounted_return_last40"] = float(np.mean(self.discounted)) if self.discounted else None
+        return record
+
+
+def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: bool) -> Any:
+    """The peer with the paper's settings (quick: tiny rollouts so a few hundred steps make updates)."""
+    from stable_baselines3 import PPO, SAC
+
+    batch = 2000 if task in MUJOCO else 5000  # TRPO batch, as our COPOS/TRPO
+    if algo == "ppo":
+        # SB3's defaults are the paper's: 2x64 tanh, 2048 steps, minibatch 64 (32 per batch), 10 epochs
+        kwargs: dict[str, Any] = {"n_steps": 2048, "batch_size": 64, "n_epochs": 10, "gae_lambda": 0.95,
+                                  "learning_rate": 3e-4, "clip_range": 0.2}
+        if quick:
+            kwargs.update(n_steps=64, batch_size=16, n_epochs=1)
+        return PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    if algo == "sac":
+        ours = SACConfig()
+        kwargs = {"buffer_size": ours.buffer_size, "batch_size": ours.batch_size, "learning_rate": ours.lr,
+                  "train_freq": 1, "gradient_steps": 1, "target_update_interval": 1, "tau": ours.tau,
+                  "learning_starts": ours.learning_starts, "policy_kwargs": {"net_arch": list(ours.hidden)}}
+        if quick:
+            kwargs.update(learning_starts=64, batch_size=32, buffer_size=10_000, policy_kwargs={"net_arch": [32, 32]})
+        return SAC("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    from sb3_contrib import TRPO, RecurrentPPO
+
+    if algo == "trpo":
+        import torch
+
+        kwargs = {"n_steps": batch, "batch_size": 64, "target_kl": 0.01, "cg_max_steps": 10, "cg_damping": 0.1,
+                  "gae_lambda": 0.98, "n_critic_updates": 5, "learning_rate": 1e-3, "sub_sampling_factor": 5,
+                  "policy_kwargs": {"net_arch": [32, 32], "activation_fn": torch.nn.Tanh}}
+        if quick:
+            kwargs.update(n_steps=64, batch_size=32, n_critic_updates=1)
+        return TRPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    # RecurrentPPO: LSTM 32 for the policy and one for the critic, linear heads, 2048 steps, 1 minibatch
+    kwargs = {"n_steps": 2048, "batch_size": 2048, "n_epochs": 10, "gae_lambda": 0.95, "learning_rate": 3e-4,
+              "policy_kwargs": {"lstm_hidden_size": 32, "net_arch": [], "enable_critic_lstm": True}}
+    if quick:
+        kwargs.update(n_steps=64, batch_size=64, n_epochs=1)
+    return RecurrentPPO("MlpLstmPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+
+
+def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, history: int, quick: bool,
+            log_every: int) -> dict[str, Any] | None:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    run_dir = out / task / f"sb3-{algo}-{view}" / f"seed-{seed}"
+    if (run_dir / "summary.json").exists():
+        return None
+    run_dir.mkdir(parents=True, exist_ok=True)
+    discount = make_task(task).discount
+    length = 1 if algo == "ppo-lstm" else history
+    env = EpisodeLog(gym.make(GYM_IDS[task], view=view, history_length=length), discount)
+    model = make_model(algo, task, env, seed, quick)
+    metrics = (run_dir / "metrics.jsonl").open("w")
+    iteration = [0]
+
+    class Log(BaseCallback):  # one metrics line every log_every samples
+        def _on_step(self) -> bool:
+            if env.samples % log_every == 0:
+                iteration[0] += 1
+                metrics.write(json.dumps({"iteration": iteration[0], **env.record()}) + "\n")
+                metrics.flush()
+            return True
+
+    started = time.monotonic()
+    model.learn(total_timesteps=steps, callback=Log())
+    metrics.close()
+    library = "sb3-contrib" if algo in ("trpo", "ppo-lstm") else "stable-baselines3"
+    summary = {"task": task, "algo": algo, "obs": view, "seed": seed, "steps": steps, "peer": "sb3",
+               "library": f"{library} {version(library)}", "history_length": length,
+               "wall_s": time.monotonic() - started, **env.record()}
+    (run_dir / "config.json").write_text(json.dumps({"task": task, "algo": algo, "view": view, "seed": seed,
+                                                     "steps": steps, "quick": quick, "gym_id": GYM_IDS[task]}))
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    env.close()
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, required=True, help="experiment directory (pogrl report DIR)")
+    parser.add_argument("--tasks", default="hopper", help="comma-separated task ids")
+    parser.add_argument("--algos", default="ppo,sac,trpo,ppo-lstm", help=f"comma-separated, of {ALGOS}")
+    parser.add_argument("--views", default="partial", help="comma-separated: partial, full")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
+    parser.add_argument("--steps", type=int, default=None, help="budget per run (default: the paper's for the task)")
+    parser.add_argument("--history-length", type=int, default=4)
+    parser.add_argument("--log-every", type=int, default=1000, help="samples between metrics lines")
+    parser.add_argument("--quick", action="store_true", help="tiny rollouts and networks (smoke tests)")
+    args = parser.parse_args(argv)
+    for task in args.tasks.split(","):
+        if task not in GYM_IDS:
+            parser.error(f"unknown task {task!r}; one of {sorted(GYM_IDS)}")
+        discrete = isinstance(gym.make(GYM_IDS[task]).action_space, gym.spaces.Discrete)
+        for algo in args.algos.split(","):
+            if algo not in ALGOS:
+                parser.error(f"unknown algo {algo!r}; one of {ALGOS}")
+            if algo == "sac" and discrete:
+                print(f"skip: sac on {task} (discrete actions)")
+                continue
+            for view in args.views.split(","):
+                steps = args.steps or paper_steps(task, view) or 1_000_000
+                for seed in range(args.seeds):
+                    summary = run_one(task, algo, view, seed, steps, args.out, args.history_length, args.quick,
+                                      args.log_every)
+                    status = "done already" if summary is None else f"return_last40={summary['return_last40']}"
+                    print(f"{task} sb3-{algo}-{view} seed-{seed}: {status}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+# pogrl on one Docker host: the same services `pogrl cluster up` starts as local processes
+# (tests/deploy/test_compose.py checks that both agree, service by service).
+#
+#   openssl rand -hex 32 > deploy/secrets/api_token && chmod 0644 deploy/secrets/api_token
+#   docker compose -f deploy/compose.yml up --build --scale actor=4
+#   open http://127.0.0.1:8000/   (the API's bearer token is the one in deploy/secrets/api_token)
+#
+# The run's config is one file, deploy/run.yaml, mounted read-only into every service at
+# /config/run.yaml. Every session dials the router at tcp/router:7447; multicast scouting is off.
+name: pogrl
+
+x-pogrl: &pogrl
+  image: pogrl:latest
+  init: true
+  shm_size: "1gb"  # torch tensors shared between threads/processes live in /dev/shm
+  environment: &env
+    OMP_NUM_THREADS: "1"
+    PYTHONUNBUFFERED: "1"
+  volumes:
+    - ./run.yaml:/config/run.yaml:ro
+  healthcheck: &health
+    test: ["CMD", "pogrl-healthcheck"]
+    interval: 15s
+    timeout: 20s
+    start_period: 60s
+    retries: 3
+  restart: unless-stopped
+
+services:
+  router:
+    <<: *pogrl
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile
+    # our `pogrl router`: a Zenoh router every session of the run attaches to.
+    # Published on loopback; set POGRL_ROUTER_ADDRESS=0.0.0.0 to let actors on other hosts in (docs/deploy.md).
+    command: ["router", "--listen", "tcp/0.0.0.0:7447"]
+    ports:
+      - "${POGRL_ROUTER_ADDRESS:-127.0.0.1}:7447:7447"
+
+  scheduler:
+    <<: *pogrl
+    command: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/router:7447"]
+    depends_on:
+      router:
+        condition: service_healthy
+
+  api:
+    <<: *pogrl
+    # Inside a container the API must bind 0.0.0.0, which it refuses without a token: the token comes
+    # from the secret file (never from the image or the run config).
+    command: ["api", "--config", "/config/run.yaml", "--connect", "tcp/router:7447", "--api-port", "8000",
+              "--host", "0.0.0.0", "--token-file", "/run/secrets/pogrl_api_token"]
+    secrets:
+      - pogrl_api_token
+    ports:
+      - "${POGRL_API_ADDRESS:-127.0.0.1}:8000:8000"
+    depends_on:
+      router:
+        condition: service_healthy
+
+  learner:
+    <<: *pogrl
+    command: ["learner", "--config", "/config/run.yaml", "--connect", "tcp/router:7447", "--run-dir",
+              "/runs/latest"]
+    volumes:
+      - ./run.yaml:/config/run.yaml:ro
+      - runs:/runs
+    depends_on:
+      router:
+        condition: service_healthy
+
+  actor:
+    <<: *pogrl
+    # No --index: the entry point gives each replica its own (its compose replica number - 1).
+    command: ["actor", "--config", "/config/run.yaml", "--connect", "tcp/router:7447"]
+    deploy:
+      replicas: ${POGRL_ACTORS:-2}
+    depends_on:
+      scheduler:
+        condition: service_healthy
+      learner:
+        condition: service_healthy
+
+volumes:
+  runs: {}  # run directories: config, metrics.jsonl, checkpoints, policy.pt, summary.json
+
+secrets:
+  pogrl_api_token:
+    file: ./secrets/api_token

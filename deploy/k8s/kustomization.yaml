@@ -1,0 +1,13 @@
+# kubectl apply -k deploy/k8s   (after creating the API token secret, docs/deploy.md)
+apiVersion: kustomize.config.k8s.io/v1beta1
+kind: Kustomization
+labels:
+  - pairs:
+      app.kubernetes.io/part-of: pogrl
+resources:
+  - config.yaml
+  - router.yaml
+  - scheduler.yaml
+  - learner.yaml
+  - api.yaml
+  - actor.yaml

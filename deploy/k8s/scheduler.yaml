@@ -1,0 +1,38 @@
+# The scheduler: global sample counter and mixing probability.
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: pogrl-scheduler
+  labels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
+spec:
+  replicas: 1
+  selector:
+    matchLabels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
+  template:
+    metadata:
+      labels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
+    spec:
+      securityContext: {runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001}
+      containers:
+        - name: scheduler
+          image: pogrl:latest
+          args: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/pogrl-router:7447"]
+          env:
+            - {name: OMP_NUM_THREADS, value: "1"}
+            - {name: PYTHONUNBUFFERED, value: "1"}
+          volumeMounts:
+            - {name: config, mountPath: /config, readOnly: true}
+          readinessProbe:
+            exec: {command: ["pogrl-healthcheck"]}
+            periodSeconds: 15
+            timeoutSeconds: 20
+          livenessProbe:
+            exec: {command: ["pogrl-healthcheck"]}
+            initialDelaySeconds: 60
+            periodSeconds: 30
+            timeoutSeconds: 20
+          resources:
+            requests: {cpu: 250m, memory: 512Mi}
+      volumes:
+        - name: config
+          configMap: {name: pogrl-config}

@@ -1,0 +1,63 @@
+"""Restarts crashed actors with bounded, growing backoff and a restart budget."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pogrl.services.processes import Child, ProcessGroup
+
+log = logging.getLogger("pogrl")
+
+
+@dataclass(frozen=True)
+class RestartPolicy:
+    max_restarts: int = 5  # per actor; past it the actor stays down
+    backoff_s: float = 0.5  # wait before the first restart, doubled each time
+    max_backoff_s: float = 30.0
+
+
+@dataclass
+class ActorSupervisor:
+    """Keeps `count` actors running; an actor that exits is started again with its restart number."""
+
+    group: ProcessGroup
+    actor_args: Callable[[int, int], list[str]]  # (index, restart) -> CLI arguments
+    count: int
+    policy: RestartPolicy = RestartPolicy()
+    restarts: dict[int, int] = field(default_factory=dict)
+    _due: dict[int, float] = field(default_factory=dict)
+    _children: dict[int, Child] = field(default_factory=dict)
+
+    def start(self) -> None:
+        for index in range(self.count):
+            self._children[index] = self.group.start(f"actor-{index}", self.actor_args(index, 0))
+
+    def poll(self) -> None:
+        """Schedule restarts of exited actors and start those whose backoff has passed."""
+        now = time.monotonic()
+        for index, child in self._children.items():
+            code = child.process.poll()
+            if code is None or index in self._due:
+                continue
+            done = self.restarts.get(index, 0)
+            if done >= self.policy.max_restarts:
+                continue
+            delay = min(self.policy.max_backoff_s, self.policy.backoff_s * 2**done)
+            log.warning("actor-%d exited with %s; restart %d in %.1f s", index, code, done + 1, delay)
+            self._due[index] = now + delay
+        for index, at in list(self._due.items()):
+            if now >= at:
+                del self._due[index]
+                self.restarts[index] = self.restarts.get(index, 0) + 1
+                self._children[index] = self.group.replace(
+                    self._children[index], self.actor_args(index, self.restarts[index]))
+
+    @property
+    def all_down(self) -> bool:
+        """Every actor has exited and none will be restarted."""
+        return bool(self._children) and not self._due and all(
+            c.process.poll() is not None and self.restarts.get(i, 0) >= self.policy.max_restarts
+            for i, c in self._children.items())

@@ -1,0 +1,126 @@
+"""Grid configs: schema, expansion, validation of every cell before anything runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from pogrl.services.experiment import GridError, deep_merge, expand, load_grid, parse_grid
+
+EXPERIMENTS = Path(__file__).resolve().parents[3] / "experiments"
+
+
+def grid(**extra: object) -> dict[str, object]:
+    data: dict[str, object] = {
+        "name": "t",
+        "base": {"steps": 1000, "actors": 1},
+        "axes": {"tasks": ["cartpole"], "algos": ["ppo"], "obs": ["partial", "guided"], "seeds": 2},
+    }
+    data.update(extra)
+    return data
+
+
+def test_expansion_is_the_product_with_deterministic_directories() -> None:
+    cells = expand(parse_grid(grid()))
+    assert [c.cell_id for c in cells] == [
+        "cartpole/ppo-partial/seed-0", "cartpole/ppo-partial/seed-1",
+        "cartpole/ppo-guided/seed-0", "cartpole/ppo-guided/seed-1",
+    ]
+    assert [c.config.seed for c in cells] == [0, 1, 0, 1]
+    assert all(c.config.steps == 1000 and c.config.actors == 1 for c in cells)
+    assert len({c.config.run_id for c in cells}) == 4
+    assert [c.cell_id for c in expand(parse_grid(grid()))] == [c.cell_id for c in cells]
+
+
+def test_seeds_as_a_list_and_excludes() -> None:
+    data = grid(exclude=[{"obs": "guided", "seed": [5]}])
+    data["axes"] = {"tasks": ["cartpole"], "algos": ["ppo", "trpo"], "obs": ["partial", "guided"], "seeds": [3, 5]}
+    ids = [c.cell_id for c in expand(parse_grid(data))]
+    assert "cartpole/ppo-guided/seed-5" not in ids
+    assert "cartpole/trpo-guided/seed-3" in ids
+    assert len(ids) == 6
+
+
+def test_task_and_algo_overrides_merge_nested_sections() -> None:
+    data = grid(task_overrides={"cartpole": {"steps": 5000, "ppo": {"batch_steps": 512}}},
+                algo_overrides={"ppo": {"ppo": {"epochs": 3}}})
+    data["base"] = {"steps": 1000, "ppo": {"batch_steps": 256, "minibatches": 4}}
+    config = expand(parse_grid(data))[0].config
+    assert config.steps == 5000
+    assert (config.ppo.batch_steps, config.ppo.minibatches, config.ppo.epochs) == (512, 4, 3)
+
+
+def test_named_overrides_with_n_mix_fraction_and_match() -> None:
+    data = grid(overrides=[{"name": "fast", "n_mix_fraction": 0.25, "match": {"obs": "guided"}},
+                           {"name": "slow", "config": {"n_mix": 900}, "match": {"obs": "guided"}},
+                           {"name": "plain", "match": {"obs": "partial"}}])
+    cells = expand(parse_grid(data))
+    by_id = {c.cell_id: c for c in cells}
+    assert by_id["cartpole/ppo-guided-fast/seed-0"].config.n_mix == 250
+    assert by_id["cartpole/ppo-guided-slow/seed-1"].config.n_mix == 900
+    assert by_id["cartpole/ppo-partial-plain/seed-0"].config.n_mix is None
+    assert len(cells) == 6
+    assert by_id["cartpole/ppo-guided-fast/seed-0"].record()["n_mix"] == 250
+
+
+def test_a_bad_field_fails_at_expansion_naming_the_cell_and_field() -> None:
+    data = grid(task_overrides={"cartpole": {"ppo": {"epochs": 0}}})
+    with pytest.raises(GridError, match=r"cell cartpole/ppo-partial/seed-0: .*ppo"):
+        expand(parse_grid(data))
+    with pytest.raises(GridError, match=r"cell cartpole/ppo-partial-x/seed-0: .*n_mix only applies"):
+        expand(parse_grid(grid(overrides=[{"name": "x", "config": {"n_mix": 5}}])))
+
+
+def test_an_algorithm_that_does_not_fit_the_task_fails_at_expansion() -> None:
+    data = grid()
+    data["axes"] = {"tasks": ["rocksample-4-4"], "algos": ["sac"], "obs": ["partial"], "seeds": 1}
+    with pytest.raises(GridError, match=r"cell rocksample-4-4/sac-partial/seed-0: .*continuous"):
+        expand(parse_grid(data))
+
+
+@pytest.mark.parametrize(("change", "field"), [
+    ({"extra_key": 1}, "extra_key"),
+    ({"base": {"seed": 3}}, "base.seed"),
+    ({"task_overrides": {"hopper": {}}}, "task_overrides"),
+    ({"overrides": [{"name": "a"}, {"name": "a"}]}, "repeated"),
+    ({"overrides": [{"name": "bad/name"}]}, "override name"),
+    ({"exclude": [{"colour": "red"}]}, "exclude"),
+])
+def test_schema_rejects_with_the_field_named(change: dict[str, object], field: str) -> None:
+    with pytest.raises(GridError, match=field):
+        parse_grid(grid(**change))
+
+
+def test_deep_merge_does_not_touch_its_inputs() -> None:
+    base = {"a": {"b": 1, "c": 2}, "d": [1]}
+    merged = deep_merge(base, {"a": {"b": 5}, "d": [2]})
+    assert merged == {"a": {"b": 5, "c": 2}, "d": [2]}
+    assert base == {"a": {"b": 1, "c": 2}, "d": [1]}
+
+
+def test_the_paper_grids_expand_with_the_paper_budgets() -> None:
+    table2 = expand(load_grid(EXPERIMENTS / "table2-partial.yaml"), check=False)
+    methods = {(c.task, c.method) for c in table2}
+    assert ("hopper", "copos-guided") in methods
+    assert ("hopper", "sac-guided") in methods
+    assert ("rocksample-4-4", "ppo-partial") not in methods
+    assert ("hopper", "trpo-guided") not in methods
+    assert len(methods) == 59
+    assert len(table2) == 59 * 50
+    by = {(c.task, c.algo): c.config for c in table2 if c.seed == 0}
+    assert by[("rocksample-5-7", "copos")].steps == 10_000_000
+    assert by[("hopper", "copos")].copos.batch_steps == 2000
+    assert by[("hopper", "trpo")].trpo.batch_steps == 2000
+    assert by[("lunarlander-pomdp", "copos")].copos.batch_steps == 5000
+    table1 = expand(load_grid(EXPERIMENTS / "table1-full.yaml"), check=False)
+    assert {c.obs for c in table1} == {"full"}
+    assert {c.config.steps for c in table1 if c.task == "noisy-lunarlander"} == {5_000_000}
+
+
+@pytest.mark.parametrize("name", ["quick-table1", "quick-table2", "quick-nmix", "nmix-sensitivity"])
+def test_every_example_grid_is_valid(name: str) -> None:
+    cells = expand(load_grid(EXPERIMENTS / f"{name}.yaml"))
+    assert cells
+    if name.startswith("quick"):
+        assert sum(c.config.steps for c in cells) <= 60_000

@@ -1,0 +1,96 @@
+"""The grid runner: skips finished cells, reruns incomplete ones (or resumes them), runs real cells."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from pogrl.services.experiment import CELLS_FILE, CellState, cell_state, expand, parse_grid, run_grid
+from pogrl.services.settings import RunConfig
+
+TINY = {"steps": 200, "actors": 1, "envs_per_actor": 2, "chunk_rows": 16, "mixing_interval_s": 0.05,
+        "ppo": {"batch_steps": 64, "minibatches": 2, "epochs": 1}}
+
+
+def tiny_grid(seeds: int = 2, **base: Any) -> dict[str, Any]:
+    return {"name": "tiny", "base": {**TINY, **base},
+            "axes": {"tasks": ["cartpole"], "algos": ["ppo"], "obs": ["guided"], "seeds": seeds}}
+
+
+class FakeTrain:
+    """Stands in for train_in_process: records calls, writes what a finished run writes, can crash."""
+
+    def __init__(self, crash: set[int] | None = None) -> None:
+        self.calls: list[tuple[int, bool]] = []
+        self.crash = crash or set()
+
+    def __call__(self, config: RunConfig, run_dir: Path, resume: bool) -> dict[str, Any]:
+        self.calls.append((config.seed, resume))
+        (run_dir / "metrics.jsonl").open("a").write(json.dumps({"iteration": 1, "global_samples": 100}) + "\n")
+        (run_dir / "checkpoint.pt").write_bytes(b"x")
+        if config.seed in self.crash:
+            raise RuntimeError("learner died")
+        summary = {"task": config.task, "algo": config.algo, "obs": config.obs, "return_last40": 1.0 + config.seed}
+        (run_dir / "summary.json").write_text(json.dumps(summary))
+        return summary
+
+
+def test_finished_cells_are_skipped_and_crashed_ones_rerun(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=3))
+    cells = expand(grid)
+    fake = FakeTrain(crash={1})
+    result = run_grid(grid, cells, tmp_path, progress=False, run_cell=fake, retries=0)
+    assert [r.status for r in result.results] == ["finished", "failed", "finished"]
+    assert "learner died" in result.failed[0].detail
+    assert fake.calls == [(0, False), (1, False), (2, False)]
+    assert json.loads((tmp_path / CELLS_FILE).read_text())["cells"][1]["path"] == "cartpole/ppo-guided/seed-1"
+
+    again = FakeTrain()
+    result = run_grid(grid, cells, tmp_path, progress=False, run_cell=again)
+    assert again.calls == [(1, False)]  # only the crashed one, from scratch
+    assert [r.status for r in result.results] == ["skipped", "finished", "skipped"]
+    lines = (tmp_path / "cartpole/ppo-guided/seed-1/metrics.jsonl").read_text().splitlines()
+    assert len(lines) == 1  # the crashed run's metrics were wiped, not appended to
+
+
+def test_resume_continues_an_incomplete_cell_from_its_checkpoint(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=1))
+    cells = expand(grid)
+    run_grid(grid, cells, tmp_path, progress=False, run_cell=FakeTrain(crash={0}), retries=0)
+    run_dir = tmp_path / cells[0].path
+    assert cell_state(run_dir, cells[0].config, resume=True) is CellState.RESUME
+    assert cell_state(run_dir, cells[0].config, resume=False) is CellState.FRESH
+    fake = FakeTrain()
+    run_grid(grid, cells, tmp_path, resume=True, progress=False, run_cell=fake)
+    assert fake.calls == [(0, True)]
+    assert len((run_dir / "metrics.jsonl").read_text().splitlines()) == 2  # kept and continued
+
+
+def test_a_finished_run_with_another_config_is_set_aside_and_rerun(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=1))
+    run_grid(grid, expand(grid), tmp_path, progress=False, run_cell=FakeTrain())
+    changed = parse_grid(tiny_grid(seeds=1, steps=300))
+    cells = expand(changed)
+    assert cell_state(tmp_path / cells[0].path, cells[0].config, resume=False) is CellState.STALE
+    fake = FakeTrain()
+    run_grid(changed, cells, tmp_path, progress=False, run_cell=fake)
+    assert fake.calls == [(0, False)]
+    assert (tmp_path / "cartpole/ppo-guided/seed-0.stale-1/summary.json").exists()
+
+
+def test_in_process_with_parallel_is_refused(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid())
+    with pytest.raises(ValueError, match="parallel 1"):
+        run_grid(grid, expand(grid), tmp_path, parallel=2, in_process=True, progress=False)
+
+
+def test_real_cells_in_process(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=1))
+    result = run_grid(grid, expand(grid), tmp_path, in_process=True, progress=False)
+    assert [r.status for r in result.results] == ["finished"], result.failed
+    summary = json.loads((tmp_path / "cartpole/ppo-guided/seed-0/summary.json").read_text())
+    assert summary["global_samples"] >= 200
+    assert summary["obs"] == "guided"
