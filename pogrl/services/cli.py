@@ -14,12 +14,14 @@ import typer
 from pogrl.services.bus import Bus
 from pogrl.services.cli_api import register
 from pogrl.services.cli_cluster import register as register_cluster
+from pogrl.services.cli_experiment import register as register_experiment
 from pogrl.services.settings import BusSettings, ConfigError, RunConfig, load_config
 from pogrl.services.worker import install_stop_signals, watch_parent
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL with guided observability.")
 register(app)
 register_cluster(app)
+register_experiment(app)
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]
@@ -96,7 +98,10 @@ def train(
     except RunFailedError as error:
         typer.echo(f"run failed: {error}", err=True)
         raise typer.Exit(1) from error
+    from pogrl.services.result_line import result_line
+
     typer.echo(json.dumps(summary, indent=2, sort_keys=True))
+    typer.echo(result_line(run_config, summary))
 
 
 @app.command()

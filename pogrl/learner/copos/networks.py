@@ -14,6 +14,8 @@ features `[phi_beta(s), 1]` (the bias is the weight of a constant feature).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
@@ -23,7 +25,7 @@ from pogrl.learner.networks import PolicyNet
 from pogrl.learner.trust_region.flat import assign, flatten, unflatten
 
 
-class CompatiblePolicy:
+class CompatiblePolicy(ABC):
     """Shared part: the hidden layers as a function of the flat beta vector."""
 
     def __init__(self, policy: PolicyNet) -> None:
@@ -42,17 +44,20 @@ class CompatiblePolicy:
         self.feature_dim = self.head.in_features
         self.action_dim = self.head.out_features
 
-    # --- to be provided by the kinds ---
+    # --- provided by the kinds (discrete, Gaussian) ---
     theta_len: int
 
+    @abstractmethod
     def get_theta(self) -> torch.Tensor:
-        raise NotImplementedError
+        """The log-linear part as one flat vector."""
 
+    @abstractmethod
     def set_theta(self, theta: torch.Tensor) -> None:
-        raise NotImplementedError
+        """Write a flat log-linear part back into the policy's parameters."""
 
+    @abstractmethod
     def distribution(self, flat: torch.Tensor, inputs: torch.Tensor) -> Distribution:
-        raise NotImplementedError
+        """The policy's distribution at [beta, theta] = flat, as a differentiable function of it."""
 
     def valid(self, flat: torch.Tensor) -> bool:
         """Whether the parameters define a proper distribution (finite; positive precision)."""

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from pogrl.services.experiment import expand, parse_grid, run_grid
@@ -24,6 +25,7 @@ def descendants(pid: int) -> list[int]:
     return found
 
 
+@pytest.mark.slow  # two real runs: ~25 s on an idle 2-core machine, over a minute under load
 def test_cells_run_as_train_processes_two_at_a_time(tmp_path: Path) -> None:
     grid = parse_grid({"name": "procs", "base": TINY,
                        "axes": {"tasks": ["cartpole"], "algos": ["ppo"], "obs": ["partial"], "seeds": 2}})
