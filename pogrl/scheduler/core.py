@@ -29,6 +29,11 @@ class SchedulerCore:
         self.schedule = schedule
         self.state = SchedulerState()
         self._seq = 0
+        self._pending: tuple[int, Schedule] | None = None  # (iteration it was asked at, schedule)
+
+    def set_schedule(self, schedule: Schedule) -> None:
+        """Take `schedule` from the learner's next iteration on (the batch in progress keeps its own)."""
+        self._pending = (self.state.iteration, schedule)
 
     def on_report(self, report: SampleReport) -> bool:
         """Take a learner report; True when the broadcast state changed.
@@ -48,6 +53,9 @@ class SchedulerCore:
         )
         changed = new != self.state
         self.state = new
+        if self._pending is not None and new.iteration > self._pending[0]:
+            self.schedule, self._pending = self._pending[1], None
+            changed = True
         return changed
 
     def set_paused(self, paused: bool) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import threading
@@ -37,12 +38,14 @@ from pogrl.learner.sac import SAC
 from pogrl.learner.trpo import TRPO
 from pogrl.learner.views import View
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, LearnerMetrics, ProtocolError, TrajectoryChunk, encode
+from pogrl.scheduler import Schedule
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
 
 log = logging.getLogger("pogrl")
 REPORT_INTERVAL_S = 0.1
+CONFIG_HISTORY_FILE = "config_history.jsonl"
 
 _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
 
@@ -86,6 +89,7 @@ class LearnerService:
         task = config.make_task()
         self.layout = task_layout(task, config.policy_history_length)
         self.schedule = config.make_schedule()
+        self._pending_schedule: Schedule | None = None
         torch.manual_seed(config.seed)
         self.core = build_core(config, process_id, self.layout, task)
         self.rejections = RejectionLog("learner")
@@ -147,15 +151,17 @@ class LearnerService:
                     self.rejections.add(error)
             for sample in commands.inbox.drain():
                 try:
-                    command = command_decoder.decode(sample.payload, self.config.run_id).command
+                    command = command_decoder.decode(sample.payload, self.config.run_id)
                 except ProtocolError as error:
                     self.core.reject(error.reason)
                     self.rejections.add(error)
                     continue
-                if command == "stop":
+                if command.command == "stop":
                     stop.set()
-                elif command == "checkpoint":
+                elif command.command == "checkpoint":
                     self.checkpoint()
+                elif command.command == "set_schedule":
+                    self._reschedule(command)
             accepting = self.core.accepting
             if accepting != was_accepting:
                 self._report()  # pacing: tell the actors at once
@@ -174,6 +180,20 @@ class LearnerService:
             stats.maybe_publish(self.core.counters.policy_version, self.core.counters.iteration,
                                 {f"dropped/{k}": float(v) for k, v in self.core.counters.dropped.items()})
 
+    def _reschedule(self, command: Command) -> None:
+        """A schedule change, taken from the next iteration on and recorded in the run's config history."""
+        try:
+            schedule = self.config.rescheduled(command.args)
+        except ValueError as error:
+            self.rejections.add(ProtocolError("schema", str(error)))
+            return
+        self._pending_schedule = schedule
+        if self.run_dir:
+            record = {"time": time.time(), "iteration": self.core.counters.iteration, "command": "set_schedule",
+                      "args": dict(command.args), "issued_by": command.issued_by, "schedule": repr(schedule)}
+            with (self.run_dir / CONFIG_HISTORY_FILE).open("a") as handle:
+                handle.write(json.dumps(record, sort_keys=True) + "\n")
+
     def _report(self) -> None:
         self.bus.publish(self.keys.report, encode(self.core.report()), reliable=True)
 
@@ -187,6 +207,8 @@ class LearnerService:
             self._publish_iteration(done)
 
     def _publish_iteration(self, metrics: dict[str, Any]) -> None:
+        if self._pending_schedule is not None:
+            self.schedule, self._pending_schedule = self._pending_schedule, None
         metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
         metrics["time/wall_s"] = time.monotonic() - self._started
         self._weights = encode(self.core.weights())

@@ -49,6 +49,11 @@ class SchedulerService:
                     changed |= self.core.set_paused(command.command == "pause")
                 elif command.command == "stop":
                     stop.set()
+                elif command.command == "set_schedule":
+                    try:
+                        self.core.set_schedule(self.config.rescheduled(command.args))
+                    except ValueError as error:
+                        self.rejections.add(ProtocolError("schema", str(error)))
             now = time.monotonic()
             if changed or now - last_broadcast >= interval:
                 self.bus.publish(self.keys.mixing, encode(self.core.mixing_state()))

@@ -114,6 +114,19 @@ class RunConfig(_Frozen):
         s = self.schedule
         return make_schedule(self.obs, self.steps, self.n_mix, s.kind, s.levels, s.rate, s.table)
 
+    def rescheduled(self, args: dict[str, Any]) -> Schedule:
+        """The schedule a `set_schedule` command asks for: `schedule` linear (guided), full (p = 0) or
+        partial (p = 1), and/or a new `n_mix` for the run's own schedule shape."""
+        kind = args.get("schedule")
+        n_mix = args.get("n_mix")
+        if kind not in (None, "linear", "full", "partial") or (n_mix is not None and not isinstance(n_mix, int)):
+            raise ValueError(f"set_schedule takes schedule linear|full|partial and an integer n_mix, got {args}")
+        if kind in ("full", "partial"):
+            return make_schedule(kind, self.steps)
+        s = self.schedule
+        return make_schedule("guided", self.steps, n_mix or self.n_mix, "linear" if kind else s.kind, s.levels,
+                             s.rate, s.table)
+
     def make_task(self) -> Task:
         """The run's task, with its observation spec and options applied."""
         return make_task(self.task, self.mask, observation=self.observation, **self.task_options)

@@ -132,7 +132,7 @@ class _DoneWatch:
 def test_pogrl_train_starts_the_same_services_as_the_topology(tmp_path: Path,
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(launcher, "ProcessGroup", _RecordingGroup)
-    monkeypatch.setattr(launcher, "ZenohBus", lambda settings: MemoryBus(MemoryHub()))
+    monkeypatch.setattr(launcher, "connect_when_ready", lambda settings, peer_alive: MemoryBus(MemoryHub()))
     monkeypatch.setattr(launcher, "Watch", _DoneWatch)
     config = build_config({"actors": 3, "steps": 64})
     with pytest.raises(launcher.RunFailedError, match="summary"):  # nothing ran, so no summary

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import yaml
 
-from tests.integration.processes import alive, children_of, train_command, wait_for
+from tests.integration.processes import alive, children_of, processes_mentioning, train_command, wait_for
 
 
 def metric_lines(run_dir: Path) -> list[dict[str, float]]:
@@ -75,6 +75,8 @@ def test_sigint_during_startup_still_cleans_up(tmp_path: Path) -> None:
         print(f"injected: SIGINT to the launcher while {len(children)} children start")
         assert launcher.wait(timeout=60) == 130
         wait_for(lambda: alive(children) == [], 30, "every child to exit")
+        # a child started after the snapshot names the run directory in its command line
+        wait_for(lambda: processes_mentioning(str(run_dir)) == [], 60, "late-started children to exit")
         print("observed: exit 130, no child left")
     finally:
         if launcher.poll() is None:

@@ -46,3 +46,34 @@ def test_make_schedule_kinds() -> None:
     assert make_schedule("guided", 1000, kind="step", levels=2).p_partial(250) == 0.5
     assert make_schedule("guided", 1000, kind="table", table=[(0, 0.0), (100, 1.0)]).p_partial(50) == 0.5
     assert make_schedule("full", 10, kind="cosine").p_partial(5) == 0.0
+
+
+def test_scheduler_takes_a_new_schedule_from_the_next_iteration() -> None:
+    from pogrl.proto import PROTOCOL_MAJOR, SampleReport
+    from pogrl.scheduler import ConstantSchedule, SchedulerCore
+
+    def report(samples: int, iteration: int) -> SampleReport:
+        return SampleReport(v=PROTOCOL_MAJOR, run_id="run", learner_id="l", accepted_samples=samples,
+                            iteration=iteration, policy_version=iteration, accepting=True, done=False, episodes=0,
+                            return_last40=None, dropped={}, duplicates=0)
+
+    core = SchedulerCore("run", 1000, LinearSchedule(1000))
+    core.on_report(report(100, 1))
+    core.set_schedule(ConstantSchedule(1.0))
+    assert core.p_partial() == pytest.approx(0.1)  # the batch in progress keeps its schedule
+    core.on_report(report(150, 1))
+    assert core.p_partial() == pytest.approx(0.15)
+    assert core.on_report(report(200, 2))
+    assert core.p_partial() == 1.0
+
+
+def test_set_schedule_arguments_are_checked() -> None:
+    from pogrl.services.settings import build_config
+
+    config = build_config({"obs": "guided", "steps": 1000, "schedule": {"kind": "cosine"}})
+    assert isinstance(config.rescheduled({"n_mix": 10}), CosineSchedule)
+    assert config.rescheduled({"n_mix": 10}).p_partial(10) == 1.0
+    assert isinstance(config.rescheduled({"schedule": "linear", "n_mix": 10}), LinearSchedule)
+    assert config.rescheduled({"schedule": "full"}).p_partial(999) == 0.0
+    with pytest.raises(ValueError, match="set_schedule"):
+        config.rescheduled({"schedule": "sideways"})
