@@ -41,12 +41,16 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", _app())
 
 
 @schema.parametrize()
-@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 def test_api_conforms_to_its_schema_anonymous(case: Any) -> None:
     case.call_and_validate()
 
 
 @schema.include(path="/api/v1/control").parametrize()
-@settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck))
+@settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 def test_control_conforms_to_its_schema_with_the_token(case: Any) -> None:
-    case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"})
+    # The real token replaces whatever Authorization header a generated negative case carries, which
+    # can turn that case valid, so the "negative data is rejected" check does not apply here (it
+    # runs in the anonymous test); every other check does.
+    case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"},
+                           excluded_checks=[schemathesis.checks.negative_data_rejection])
