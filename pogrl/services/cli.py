@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import json
-import logging
 import threading
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-from pogrl.services.bus import Bus
 from pogrl.services.cli_api import register
 from pogrl.services.cli_cluster import register as register_cluster
 from pogrl.services.cli_experiment import register as register_experiment
-from pogrl.services.settings import BusSettings, ConfigError, RunConfig, load_config
+from pogrl.services.role import bus_settings_for, serve_role
+from pogrl.services.settings import ConfigError, RunConfig, load_config
 from pogrl.services.worker import install_stop_signals, watch_parent
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL with guided observability.")
@@ -34,27 +32,6 @@ def _config(path: Path | None, **overrides: Any) -> RunConfig:
     except ConfigError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error
-
-
-def _bus_settings(config: RunConfig, connect: list[str] | None) -> BusSettings:
-    if not connect:
-        return config.bus
-    return config.bus.model_copy(update={"connect": connect, "mode": "client"})
-
-
-def _serve(settings: BusSettings, parent_pid: int | None, body: Callable[[Bus, threading.Event], None]) -> None:
-    from pogrl.services.zenoh_bus import ZenohBus
-
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-    stop = threading.Event()
-    install_stop_signals(stop)
-    if parent_pid:
-        watch_parent(parent_pid, stop)
-    bus = ZenohBus(settings)
-    try:
-        body(bus, stop)
-    finally:
-        bus.close()
 
 
 @app.command()
@@ -128,7 +105,7 @@ def scheduler(config: ConfigOpt = None, connect: ConnectOpt = None, parent_pid: 
     from pogrl.services.scheduler_service import SchedulerService
 
     run_config = _config(config)
-    _serve(_bus_settings(run_config, connect), parent_pid,
+    serve_role(bus_settings_for(run_config, connect), parent_pid,
            lambda bus, stop: SchedulerService(bus, run_config).run(stop))
 
 
@@ -146,7 +123,7 @@ def learner(
     run_config = _config(config)
     if run_dir:
         run_dir.mkdir(parents=True, exist_ok=True)
-    _serve(_bus_settings(run_config, connect), parent_pid,
+    serve_role(bus_settings_for(run_config, connect), parent_pid,
            lambda bus, stop: LearnerService(bus, run_config, run_dir, resume=resume).run(stop))
 
 
@@ -162,7 +139,7 @@ def actor(
     from pogrl.services.actor_service import ActorService
 
     run_config = _config(config)
-    _serve(_bus_settings(run_config, connect), parent_pid,
+    serve_role(bus_settings_for(run_config, connect), parent_pid,
            lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index, restart).run(stop))
 
 

@@ -126,7 +126,6 @@ def register(app: typer.Typer) -> None:
         from pogrl.services.api.server import ApiService
         from pogrl.services.api.settings import SecurityError, check_bind, resolve_token
         from pogrl.services.settings import ConfigError, format_validation_error
-        from pogrl.services.worker import install_stop_signals, watch_parent
 
         try:
             run_config, settings = load_api_config(config)
@@ -141,23 +140,14 @@ def register(app: typer.Typer) -> None:
         except (ConfigError, SecurityError, ValueError) as error:
             typer.echo(str(error), err=True)
             raise typer.Exit(2) from error
-        bus_settings = run_config.bus
-        if connect:
-            bus_settings = bus_settings.model_copy(update={"connect": connect, "mode": "client"})
-        logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
-        stop = threading.Event()
-        install_stop_signals(stop)
-        if parent_pid:
-            watch_parent(parent_pid, stop)
-        from pogrl.services.zenoh_bus import ZenohBus
+        from pogrl.services.role import bus_settings_for, serve_role
 
-        bus = ZenohBus(bus_settings)
-        try:
+        def body(bus: Any, stop: threading.Event) -> None:
             service = ApiService(bus, run_config, settings, token, resolve=False)
             service.run(stop, on_start=lambda url: logging.getLogger("pogrl").info(
                 "API serving %s (control %s)", url, "enabled" if token else "disabled: no token"))
-        finally:
-            bus.close()
+
+        serve_role(bus_settings_for(run_config, connect), parent_pid, body)
 
     @app.command()
     def status(

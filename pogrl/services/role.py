@@ -1,0 +1,34 @@
+"""Running one role as its own process: logging, stop signals, the parent watch, one Zenoh session."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+
+from pogrl.services.bus import Bus
+from pogrl.services.settings import BusSettings, RunConfig
+from pogrl.services.worker import install_stop_signals, watch_parent
+
+
+def bus_settings_for(config: RunConfig, connect: list[str] | None) -> BusSettings:
+    """The run's bus settings; `--connect` endpoints make the session a client of them."""
+    if not connect:
+        return config.bus
+    return config.bus.model_copy(update={"connect": connect, "mode": "client"})
+
+
+def serve_role(settings: BusSettings, parent_pid: int | None, body: Callable[[Bus, threading.Event], None]) -> None:
+    """Open the session, run `body(bus, stop)` until a signal or the parent's exit sets `stop`, close."""
+    from pogrl.services.zenoh_bus import ZenohBus
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
+    stop = threading.Event()
+    install_stop_signals(stop)
+    if parent_pid:
+        watch_parent(parent_pid, stop)
+    bus = ZenohBus(settings)
+    try:
+        body(bus, stop)
+    finally:
+        bus.close()
