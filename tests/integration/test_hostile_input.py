@@ -1,0 +1,112 @@
+"""Bad messages sprayed on every topic of a live run (real processes, real Zenoh): rejected, counted,
+and the run still completes."""
+
+from __future__ import annotations
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import yaml
+
+from pogrl.proto import PROTOCOL_MAJOR, Decoder, Keys, NDArray, Stats, TrajectoryChunk, encode
+from pogrl.services.settings import BusSettings
+from pogrl.services.zenoh_bus import connect_when_ready
+from tests.integration.processes import alive, wait_for
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def role(*args: str) -> list[str]:
+    return [sys.executable, "-m", "pogrl.services.cli", *args]
+
+
+def bad_payloads(run_id: str) -> dict[str, bytes]:
+    """One payload per rejection reason; the chunk ones are built from a valid chunk."""
+    rows = 3
+    chunk = TrajectoryChunk(
+        v=PROTOCOL_MAJOR, run_id=run_id, actor_id="intruder", env_index=0, episode_id=0, seq=0, policy_version=0,
+        first_step=0, n_context=0,
+        full_obs=NDArray.from_numpy(np.zeros((rows + 1, 4), np.float32)),
+        partial_obs=NDArray.from_numpy(np.zeros((rows + 1, 4), np.float32)),
+        acted_partial=NDArray.from_numpy(np.zeros(rows + 1, bool)),
+        actions=NDArray.from_numpy(np.zeros(rows, np.int64)),
+        log_probs=NDArray.from_numpy(np.zeros(rows, np.float32)),
+        rewards=NDArray.from_numpy(np.ones(rows, np.float32)),
+        terminated=NDArray.from_numpy(np.zeros(rows, bool)),
+        truncated=NDArray.from_numpy(np.zeros(rows, bool)),
+    )
+    valid = encode(chunk)
+    raw = msgspec.msgpack.decode(valid)
+    nan = dict(raw, rewards={"dtype": "float32", "shape": [rows], "data": np.full(rows, np.nan, np.float32).tobytes()})
+    return {
+        "malformed": b"\xc1\xc1 not msgpack",
+        "truncated": valid[: len(valid) // 2],
+        "version": msgspec.msgpack.encode(dict(raw, v=PROTOCOL_MAJOR + 1)),
+        "nonfinite": msgspec.msgpack.encode(nan),
+        "unknown_run": msgspec.msgpack.encode(dict(raw, run_id="someone-else")),
+        "schema": msgspec.msgpack.encode({"type": "Nonsense", "v": PROTOCOL_MAJOR}),
+    }
+
+
+def test_a_live_run_survives_bad_messages_on_every_topic(tmp_path: Path) -> None:
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    config_path = tmp_path / "run.yaml"
+    config_path.write_text(yaml.safe_dump({"run_id": "spray", "task": "cartpole", "steps": 6000, "actors": 1,
+                                           "envs_per_actor": 2, "ppo": {"batch_steps": 512, "minibatches": 4,
+                                                                        "epochs": 1}}))
+    run_dir = tmp_path / "run"
+    common = ["--config", str(config_path), "--connect", endpoint]
+    procs = [subprocess.Popen(role("router", "--listen", endpoint), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    bus = connect_when_ready(BusSettings(mode="client", connect=[endpoint]), lambda: procs[0].poll() is None)
+    keys = Keys("spray")
+    stats = bus.subscribe(keys.all_stats)
+    try:
+        for args in (["scheduler"], ["learner", "--run-dir", str(run_dir)], ["actor", "--index", "0"]):
+            procs.append(subprocess.Popen(role(*args, *common), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE))
+        metrics = run_dir / "metrics.jsonl"
+        wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first iteration")
+        topics = [keys.chunk("intruder"), keys.mixing, keys.weights, keys.report, keys.command,
+                  keys.stats("actor", "intruder"), keys.learner_metrics]
+        payloads = bad_payloads("spray")
+        for _ in range(3):
+            for topic in topics:
+                for payload in payloads.values():
+                    bus.publish(topic, payload, reliable=True)
+        print(f"injected: {3 * len(topics) * len(payloads)} bad messages on {len(topics)} topics")
+        summary = run_dir / "summary.json"
+        wait_for(lambda: summary.exists(), 240, "the run to finish despite the spray")
+        assert all(p.poll() is None or p.returncode == 0 for p in procs)
+        dropped = json.loads(summary.read_text())["dropped"]
+        counters: dict[str, dict[str, float]] = {}
+        for sample in stats.inbox.drain():
+            try:
+                message = Decoder(Stats).decode(sample.payload, "spray")
+            except Exception:  # the test's own sprayed stats are among them
+                continue
+            counters[f"{message.role}/{message.process_id}"] = dict(message.counters)
+        print(f"observed: learner dropped {dropped}; actor counters {counters.get('actor/actor-0')}")
+        for reason in ("malformed", "version", "nonfinite", "unknown_run", "schema"):
+            assert dropped.get(reason, 0) > 0, reason
+        actor = counters["actor/actor-0"]
+        assert actor.get("rejected/malformed", 0) > 0  # bad mixing and weights messages reached the actor
+        scheduler = counters["scheduler/scheduler"]
+        assert scheduler.get("rejected/malformed", 0) > 0  # and bad reports and commands the scheduler
+    finally:
+        bus.close()
+        for proc in reversed(procs):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+        for proc in procs:
+            proc.wait(timeout=30)
+        wait_for(lambda: alive([p.pid for p in procs]) == [], 30, "every process to exit")
