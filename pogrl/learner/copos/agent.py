@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import torch
@@ -12,50 +11,28 @@ from pogrl.learner.copos.config import COPOSConfig
 from pogrl.learner.copos.learning import copos_policy_step
 from pogrl.learner.copos.networks import compatible_policy
 from pogrl.learner.rollout import RolloutBatch
-from pogrl.learner.trust_region import fit_value
-from pogrl.learner.trust_region.networks import PolicyAndValue
+from pogrl.learner.trust_region.agent import TrustRegionAgent
 
 
-class COPOS:
+class COPOS(TrustRegionAgent):
     """The policy is a plain PolicyNet; COPOS's [beta, theta] view of it is derived, not stored."""
 
     def __init__(self, layout: HistoryLayout, config: COPOSConfig) -> None:
+        super().__init__(layout, config)
         self.config = config
-        self.model = PolicyAndValue(layout, config.hidden, config.activation)
-        self.policy = self.model.policy
-        self.value = self.model.value
         self.compatible = compatible_policy(self.policy)
-        self.value_optimizer = torch.optim.Adam(self.value.parameters(), lr=config.vf_lr)
-        self.batch_steps = config.batch_steps
-        self.gamma = config.gamma
-        self.gae_lambda = config.gae_lambda
         with torch.no_grad():  # the reference measures H_init on one all-zero input
             self.initial_entropy = float(self.policy.distribution(torch.zeros(1, layout.input_dim)).entropy().mean())
         self.entropy_bound = config.entropy_bound(layout.discrete, self.initial_entropy)
-        self.rejected_steps = 0
 
-    def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        return self.value(inputs)
-
-    def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
+    def policy_step(self, batch: RolloutBatch) -> dict[str, float]:
         info = copos_policy_step(self.compatible, batch, self.config, self.entropy_bound)
-        self.rejected_steps += int(info["trust/rejected"])
-        started = time.perf_counter()
-        info["loss/value"] = fit_value(self.value, self.value_optimizer, batch.inputs, batch.returns,
-                                       self.config.vf_iters, self.config.vf_minibatch, generator)
-        info["time/value_s"] = time.perf_counter() - started
-        info["trust/rejected_total"] = float(self.rejected_steps)
         info["policy/entropy_bound"] = self.entropy_bound
         return info
 
-    def state_dict(self) -> dict[str, Any]:
-        return {"model": self.model.state_dict(), "value_optimizer": self.value_optimizer.state_dict(),
-                "entropy_bound": self.entropy_bound, "initial_entropy": self.initial_entropy,
-                "rejected_steps": self.rejected_steps}
+    def extra_state(self) -> dict[str, Any]:
+        return {"entropy_bound": self.entropy_bound, "initial_entropy": self.initial_entropy}
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.model.load_state_dict(state["model"])
-        self.value_optimizer.load_state_dict(state["value_optimizer"])
+    def load_extra_state(self, state: dict[str, Any]) -> None:
         self.entropy_bound = float(state["entropy_bound"])
         self.initial_entropy = float(state["initial_entropy"])
-        self.rejected_steps = int(state["rejected_steps"])

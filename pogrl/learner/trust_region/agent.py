@@ -1,0 +1,91 @@
+"""What COPOS and TRPO share as agents: networks, the value fit after the policy step, counters, state."""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from typing import Any, Literal, Protocol
+
+import torch
+
+from pogrl.actor.history import HistoryLayout
+from pogrl.learner.rollout import RolloutBatch
+from pogrl.learner.trust_region.networks import PolicyAndValue
+from pogrl.learner.trust_region.value import fit_value
+
+
+class TrustRegionSettings(Protocol):
+    """The fields COPOSConfig and TRPOConfig share (read-only: both are frozen dataclasses)."""
+
+    @property
+    def batch_steps(self) -> int: ...
+
+    @property
+    def gamma(self) -> float: ...
+
+    @property
+    def gae_lambda(self) -> float: ...
+
+    @property
+    def hidden(self) -> tuple[int, ...]: ...
+
+    @property
+    def activation(self) -> Literal["tanh", "relu"]: ...
+
+    @property
+    def vf_iters(self) -> int: ...
+
+    @property
+    def vf_lr(self) -> float: ...
+
+    @property
+    def vf_minibatch(self) -> int: ...
+
+
+class TrustRegionAgent(ABC):
+    """Subclasses supply `policy_step` (and extra state); the value network is fitted afterwards."""
+
+    def __init__(self, layout: HistoryLayout, settings: TrustRegionSettings) -> None:
+        self.settings = settings
+        self.model = PolicyAndValue(layout, settings.hidden, settings.activation)
+        self.policy = self.model.policy
+        self.value = self.model.value
+        self.value_optimizer = torch.optim.Adam(self.value.parameters(), lr=settings.vf_lr)
+        self.batch_steps = settings.batch_steps
+        self.gamma = settings.gamma
+        self.gae_lambda = settings.gae_lambda
+        self.rejected_steps = 0
+
+    @abstractmethod
+    def policy_step(self, batch: RolloutBatch) -> dict[str, float]:
+        """The trust-region step of the policy; its diagnostics include `trust/rejected`."""
+
+    def extra_state(self) -> dict[str, Any]:
+        return {}
+
+    def load_extra_state(self, state: dict[str, Any]) -> None:
+        """Restore what `extra_state` saved (nothing, unless a subclass saves more)."""
+        return None
+
+    def values(self, inputs: torch.Tensor) -> torch.Tensor:
+        return self.value(inputs)
+
+    def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
+        info = self.policy_step(batch)
+        self.rejected_steps += int(info["trust/rejected"])
+        started = time.perf_counter()
+        info["loss/value"] = fit_value(self.value, self.value_optimizer, batch.inputs, batch.returns,
+                                       self.settings.vf_iters, self.settings.vf_minibatch, generator)
+        info["time/value_s"] = time.perf_counter() - started
+        info["trust/rejected_total"] = float(self.rejected_steps)
+        return info
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"model": self.model.state_dict(), "value_optimizer": self.value_optimizer.state_dict(),
+                "rejected_steps": self.rejected_steps, **self.extra_state()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.model.load_state_dict(state["model"])
+        self.value_optimizer.load_state_dict(state["value_optimizer"])
+        self.rejected_steps = int(state["rejected_steps"])
+        self.load_extra_state(state)
