@@ -16,6 +16,7 @@ from pogrl.proto import NDArray, PolicySpec
 _ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU}
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0  # bounds of the squashed Gaussian's state-dependent log std (as SB3)
 _LOG2 = float(np.log(2.0))
+OBS_CLIP = 5.0  # standardised inputs are clipped to [-5, 5] (the lab's baselines obfilter)
 
 
 def mlp(in_dim: int, hidden: Sequence[int], activation: str, out_dim: int, out_gain: float) -> nn.Sequential:
@@ -52,6 +53,8 @@ class PolicyNet(nn.Module):
 
     action_scale: torch.Tensor
     action_bias: torch.Tensor
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
 
     def __init__(self, spec: PolicySpec) -> None:
         super().__init__()
@@ -64,10 +67,19 @@ class PolicyNet(nn.Module):
         if squashed:
             self.register_buffer("action_scale", torch.ones(spec.action_dim))
             self.register_buffer("action_bias", torch.zeros(spec.action_dim))
+        if spec.obs_norm:  # set by the learner's RunningMeanStd; they travel with the weights
+            self.register_buffer("obs_mean", torch.zeros(spec.input_dim))
+            self.register_buffer("obs_std", torch.ones(spec.input_dim))
+
+    def normalize(self, inputs: torch.Tensor) -> torch.Tensor:
+        """The body's input: clip((x - obs_mean) / obs_std, -5, 5) with spec.obs_norm, else x itself."""
+        if not self.spec.obs_norm:
+            return inputs
+        return ((inputs - self.obs_mean) / self.obs_std).clamp(-OBS_CLIP, OBS_CLIP)
 
     def mean_log_std(self, inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Squashed Gaussian only: the pre-tanh mean and the clamped log std, each [n, action_dim]."""
-        mean, log_std = self.body(inputs).chunk(2, dim=-1)
+        mean, log_std = self.body(self.normalize(inputs)).chunk(2, dim=-1)
         return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
 
     def squashed_sample(self, inputs: torch.Tensor, noise: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -89,7 +101,7 @@ class PolicyNet(nn.Module):
             squash = AffineTransform(self.action_bias, self.action_scale, cache_size=1)
             transforms = [TanhTransform(cache_size=1), squash]
             return Independent(TransformedDistribution(Normal(mean, log_std.exp()), transforms), 1)
-        out = self.body(inputs)
+        out = self.body(self.normalize(inputs))
         if self.spec.kind == "categorical":
             return Categorical(logits=out)
         return Independent(Normal(out, self.log_std.exp().expand_as(out)), 1)

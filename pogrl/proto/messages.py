@@ -137,6 +137,7 @@ class PolicySpec(msgspec.Struct, frozen=True, omit_defaults=True):
     hidden: list[Annotated[int, msgspec.Meta(ge=1)]]
     activation: Literal["tanh", "relu"]
     lstm_hidden: NonNegInt = 0  # > 0: a recurrent policy (LSTM of this size over the newest frame)
+    obs_norm: bool = False  # the network standardises its input: clip((x - obs_mean) / obs_std, -5, 5)
 
 
 class PolicyWeights(_Message, frozen=True):

@@ -1,4 +1,5 @@
 """Protocol version. A receiver rejects any message whose major version differs from its own."""
 
 PROTOCOL_MAJOR = 1
-PROTOCOL_MINOR = 1  # 1: PolicySpec.lstm_hidden, TrajectoryChunk.policy_state, kind squashed_gaussian
+PROTOCOL_MINOR = 2  # 1: PolicySpec.lstm_hidden, TrajectoryChunk.policy_state, kind squashed_gaussian;
+# 2: PolicySpec.obs_norm

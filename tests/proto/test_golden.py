@@ -69,7 +69,7 @@ def _doc_tables() -> dict[str, list[str]]:
 
 
 DOC_TABLES = _doc_tables()
-OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden"}  # optional fields left out of the encoding when unset
+OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden", "obs_norm"}  # optional fields left out of the encoding when unset
 
 
 def _encoded(table: str) -> list[str]:

@@ -14,6 +14,7 @@ class COPOSConfig:
     gae_lambda: float = 0.98  # GAE lambda
     hidden: tuple[int, ...] = (32, 32)  # hidden layer widths (the "beta" part), policy and value networks
     activation: Literal["tanh", "relu"] = "tanh"
+    obs_norm: bool = True  # standardise the inputs with running statistics (the lab's baselines obfilter)
     kl: float = 0.01  # epsilon: bound on the mean KL(old || new)
     entropy_bound_discrete: float | Literal["auto"] = 0.01  # beta_H: H_new >= H_old - beta_H (paper table)
     entropy_bound_continuous: float | Literal["auto"] = "auto"  # "auto": 2 * H_init / iterations (reference)

@@ -80,7 +80,8 @@ class CompatiblePolicy(ABC):
         return torch.cat([beta, theta])
 
     def features(self, beta: torch.Tensor, inputs: torch.Tensor) -> torch.Tensor:
-        """phi_beta(s), [n, feature_dim] (the inputs themselves without hidden layers)."""
+        """phi_beta(s), [n, feature_dim] (the (standardised) inputs themselves without hidden layers)."""
+        inputs = self.policy.normalize(inputs)
         if self.beta_len == 0:
             return inputs
         tensors = dict(zip(self.beta_names, unflatten(beta, self.beta_shapes), strict=True))

@@ -13,6 +13,7 @@ class TRPOConfig:
     gae_lambda: float = 0.98  # GAE lambda
     hidden: tuple[int, ...] = (32, 32)  # hidden layer widths, policy and value networks
     activation: Literal["tanh", "relu"] = "tanh"
+    obs_norm: bool = True  # standardise the inputs with running statistics (the lab's baselines obfilter)
     max_kl: float = 0.01  # trust region: bound on the mean KL(old || new)
     kl_tolerance: float = 1.5  # the line search accepts KL <= kl_tolerance * max_kl (reference: 1.5)
     cg_iters: int = 10  # conjugate-gradient iterations for F^-1 g

@@ -9,6 +9,7 @@ from typing import Any, Literal, Protocol
 import torch
 
 from pogrl.actor.history import HistoryLayout
+from pogrl.learner.normalizer import RunningMeanStd
 from pogrl.learner.rollout import RolloutBatch
 from pogrl.learner.trust_region.networks import PolicyAndValue
 from pogrl.learner.trust_region.value import fit_value
@@ -33,6 +34,9 @@ class TrustRegionSettings(Protocol):
     def activation(self) -> Literal["tanh", "relu"]: ...
 
     @property
+    def obs_norm(self) -> bool: ...
+
+    @property
     def vf_iters(self) -> int: ...
 
     @property
@@ -43,11 +47,16 @@ class TrustRegionSettings(Protocol):
 
 
 class TrustRegionAgent(ABC):
-    """Subclasses supply `policy_step` (and extra state); the value network is fitted afterwards."""
+    """Subclasses supply `policy_step` (and extra state); the value network is fitted afterwards.
+
+    With `obs_norm` (the lab's baselines obfilter) the input statistics are updated from each batch
+    before the policy step, and policy and value networks both see standardised inputs.
+    """
 
     def __init__(self, layout: HistoryLayout, settings: TrustRegionSettings) -> None:
         self.settings = settings
-        self.model = PolicyAndValue(layout, settings.hidden, settings.activation)
+        self.model = PolicyAndValue(layout, settings.hidden, settings.activation, settings.obs_norm)
+        self.input_stats = RunningMeanStd(layout.input_dim) if settings.obs_norm else None
         self.policy = self.model.policy
         self.value = self.model.value
         self.value_optimizer = torch.optim.Adam(self.value.parameters(), lr=settings.vf_lr)
@@ -68,24 +77,32 @@ class TrustRegionAgent(ABC):
         return None
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        return self.value(inputs)
+        return self.value(self.policy.normalize(inputs))
 
     def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
+        if self.input_stats is not None:
+            self.input_stats.update(batch.inputs)
+            self.input_stats.write_to(self.policy)
         info = self.policy_step(batch)
         self.rejected_steps += int(info["trust/rejected"])
         started = time.perf_counter()
-        info["loss/value"] = fit_value(self.value, self.value_optimizer, batch.inputs, batch.returns,
+        with torch.no_grad():
+            value_inputs = self.policy.normalize(batch.inputs)
+        info["loss/value"] = fit_value(self.value, self.value_optimizer, value_inputs, batch.returns,
                                        self.settings.vf_iters, self.settings.vf_minibatch, generator)
         info["time/value_s"] = time.perf_counter() - started
         info["trust/rejected_total"] = float(self.rejected_steps)
         return info
 
     def state_dict(self) -> dict[str, Any]:
+        stats = {} if self.input_stats is None else {"input_stats": self.input_stats.state_dict()}
         return {"model": self.model.state_dict(), "value_optimizer": self.value_optimizer.state_dict(),
-                "rejected_steps": self.rejected_steps, **self.extra_state()}
+                "rejected_steps": self.rejected_steps, **stats, **self.extra_state()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.model.load_state_dict(state["model"])
         self.value_optimizer.load_state_dict(state["value_optimizer"])
         self.rejected_steps = int(state["rejected_steps"])
+        if self.input_stats is not None:
+            self.input_stats.load_state_dict(state["input_stats"])
         self.load_extra_state(state)

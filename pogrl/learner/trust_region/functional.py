@@ -31,7 +31,7 @@ class FlatPolicy:
     def distribution(self, flat: torch.Tensor, inputs: torch.Tensor) -> Distribution:
         tensors = dict(zip(self.names, unflatten(flat, self.shapes), strict=True))
         body = {name.removeprefix("body."): t for name, t in tensors.items() if name.startswith("body.")}
-        out = functional_call(self.policy.body, body, (inputs,), strict=True)
+        out = functional_call(self.policy.body, body, (self.policy.normalize(inputs),), strict=True)
         if self.policy.spec.kind == "categorical":
             return Categorical(logits=out)
         return Independent(Normal(out, tensors["log_std"].exp().expand_as(out)), 1)

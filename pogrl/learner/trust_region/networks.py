@@ -12,19 +12,22 @@ from pogrl.learner.networks import PolicyNet, ValueNet
 from pogrl.proto import PolicySpec
 
 
-def policy_spec(layout: HistoryLayout, hidden: Sequence[int], activation: Literal["tanh", "relu"]) -> PolicySpec:
+def policy_spec(layout: HistoryLayout, hidden: Sequence[int], activation: Literal["tanh", "relu"],
+                obs_norm: bool = False) -> PolicySpec:
     return PolicySpec(
         kind="categorical" if layout.discrete else "gaussian",
         input_dim=layout.input_dim,
         action_dim=layout.action_dim,
         hidden=list(hidden),
         activation=activation,
+        obs_norm=obs_norm,
     )
 
 
 class PolicyAndValue(nn.Module):
-    def __init__(self, layout: HistoryLayout, hidden: Sequence[int], activation: Literal["tanh", "relu"]) -> None:
+    def __init__(self, layout: HistoryLayout, hidden: Sequence[int], activation: Literal["tanh", "relu"],
+                 obs_norm: bool = False) -> None:
         super().__init__()
-        self.spec = policy_spec(layout, hidden, activation)
+        self.spec = policy_spec(layout, hidden, activation, obs_norm)
         self.policy = PolicyNet(self.spec)
         self.value = ValueNet(layout.input_dim, hidden, activation)

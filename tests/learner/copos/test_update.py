@@ -93,8 +93,8 @@ def test_zero_advantages_are_no_step() -> None:
     algo = COPOS(layout, COPOSConfig(batch_steps=64))
     inputs = torch.randn(64, layout.input_dim)
     batch = own_batch(algo.policy, inputs, seed=0, advantages=torch.zeros(64))
-    before = {name: t.clone() for name, t in algo.policy.state_dict().items()}
+    before = {name: t.clone() for name, t in algo.policy.named_parameters()}
     info = algo.update(batch, torch.Generator().manual_seed(0))
     assert info["trust/rejected"] == 1.0
-    for name, tensor in algo.policy.state_dict().items():
+    for name, tensor in algo.policy.named_parameters():  # the input statistics (buffers) do move
         assert torch.equal(tensor, before[name])

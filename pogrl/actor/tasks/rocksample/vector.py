@@ -1,11 +1,11 @@
 """RockSample on many boards at once, in numpy.
 
 Actions: 0 north (y+1), 1 east (x+1), 2 south (y-1), 3 west (x-1), 4 sample, 5+i check rock i.
-Rewards: +10 for moving east off the grid (ends), -100 for any other move off the grid or for
-sampling where there is no unsampled rock (ends), +10 / -10 for sampling a good / bad rock (it
-turns bad), 0 otherwise. A check reports the rock's true value with probability
-(1 + 2^(-d/20)) / 2, d the Euclidean distance from agent to rock. Rocks are good with p = 0.5 at
-reset. Each board ends (truncated) after `max_steps` steps.
+Rewards (as zmdp's gen_RockSample): +10 for moving east off the grid (ends), -100 for any other
+move off the grid or for sampling where there is no rock (ends), +10 / -10 for sampling a good /
+bad rock (a sampled rock turns bad, so sampling it again is -10), 0 otherwise. A check reports the
+rock's true value with probability (1 + 2^(-d/20)) / 2, d the Euclidean distance from agent to
+rock. Rocks are good with p = 0.5 at reset. Each board ends (truncated) after `max_steps` steps.
 
 Observation per board, float32: rock values (+1 good, -1 bad; k), one-hot x (size), one-hot y
 (size), the check observation (+1 reported good, -1 reported bad, 0 when the action was no check).
@@ -48,7 +48,6 @@ class VectorRockSample:
         self._boards = np.arange(n)
         self.position = np.zeros((n, 2), dtype=np.int64)  # (x, y) per board
         self.good = np.zeros((n, k), dtype=bool)  # current value: a sampled rock is bad
-        self.sampled = np.zeros((n, k), dtype=bool)
         self.steps = np.zeros(n, dtype=np.int64)
         self.check = np.zeros(n, dtype=np.float32)
 
@@ -65,7 +64,6 @@ class VectorRockSample:
             self.good[rows] = rng.random((len(rows), self.layout.num_rocks)) < 0.5
         else:
             self.good[rows] = np.asarray(rock_values, dtype=bool)
-        self.sampled[rows] = False
         self.steps[rows] = 0
         self.check[rows] = 0.0
         return self.observe()
@@ -98,11 +96,11 @@ class VectorRockSample:
                 self.position[0] = nx, ny
         elif a == SAMPLE:
             rock = int(self._rock_at[x, y])
-            if rock < 0 or self.sampled[0, rock]:
+            if rock < 0:
                 reward, terminated = PENALTY, True
             else:
                 reward = GOOD_REWARD if self.good[0, rock] else BAD_REWARD
-                self.sampled[0, rock], self.good[0, rock] = True, False
+                self.good[0, rock] = False
         else:
             rock = a - CHECK
             correct = rng.random() < self._accuracy[x, y, rock]
@@ -135,11 +133,9 @@ class VectorRockSample:
 
         rock = self._rock_at[x, y]
         rock_index = np.maximum(rock, 0)
-        unsampled = (rock >= 0) & ~self.sampled[self._boards, rock_index]
         sample = a == SAMPLE
-        takes = sample & unsampled
+        takes = sample & (rock >= 0)
         was_good = self.good[self._boards, rock_index]
-        self.sampled[self._boards[takes], rock_index[takes]] = True
         self.good[self._boards[takes], rock_index[takes]] = False
 
         self.check[:] = 0.0
@@ -150,7 +146,7 @@ class VectorRockSample:
             truth = self.good[checks, target]
             self.check[checks] = np.where(truth == correct, 1.0, -1.0)
 
-        failed = (move & off_grid & ~exited) | (sample & ~unsampled)
+        failed = (move & off_grid & ~exited) | (sample & (rock < 0))
         rewards = (
             EXIT_REWARD * exited + PENALTY * failed + np.where(takes, np.where(was_good, GOOD_REWARD, BAD_REWARD), 0.0)
         )

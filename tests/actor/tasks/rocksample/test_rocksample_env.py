@@ -54,7 +54,7 @@ def test_exit_only_return_on_rs57_is_five_easts() -> None:
 def test_sampling_good_then_again(env: gym.Env) -> None:
     outcomes = play(env, [E, E, S, SAMPLE, SAMPLE])  # rock 1 at (2, 1)
     assert outcomes[3] == (10.0, False, False)
-    assert outcomes[4] == (-100.0, True, False)  # no unsampled rock left here
+    assert outcomes[4] == (-10.0, False, False)  # the sampled rock is bad now (zmdp's rule), the episode goes on
 
 
 def test_sampling_bad_and_a_sampled_rock_turns_bad(env: gym.Env) -> None:

@@ -1,0 +1,57 @@
+"""Running mean and variance of the network inputs (the lab's baselines `RunningMeanStd` obfilter).
+
+The statistics live here (float64, with the sample count, checkpointed by the agent); the policy
+network carries only the resulting mean and std as buffers, so they travel with the weights and
+actors standardise exactly as the learner does.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+
+from pogrl.learner.networks import PolicyNet
+
+MIN_VARIANCE = 1e-2  # baselines: std = sqrt(max(var, 1e-2)), so a constant input does not blow up
+PRIOR_COUNT = 1e-4  # weight of the initial (mean 0, variance 1) estimate
+
+
+class RunningMeanStd:
+    """Per-dimension mean and variance over every row seen, merged batch by batch (Chan et al.)."""
+
+    def __init__(self, dim: int) -> None:
+        self.mean = torch.zeros(dim, dtype=torch.float64)
+        self.var = torch.ones(dim, dtype=torch.float64)
+        self.count = PRIOR_COUNT
+
+    def update(self, rows: torch.Tensor) -> None:
+        rows = rows.detach().double()
+        n = len(rows)
+        if n == 0:
+            return
+        batch_mean, batch_var = rows.mean(dim=0), rows.var(dim=0, unbiased=False)
+        total = self.count + n
+        delta = batch_mean - self.mean
+        m2 = self.var * self.count + batch_var * n + delta.square() * self.count * n / total
+        self.mean = self.mean + delta * n / total
+        self.var = m2 / total
+        self.count = total
+
+    @property
+    def std(self) -> torch.Tensor:
+        return self.var.clamp(min=MIN_VARIANCE).sqrt()
+
+    def write_to(self, policy: PolicyNet) -> None:
+        """Copy mean and std into the policy's input buffers."""
+        with torch.no_grad():
+            policy.obs_mean.copy_(self.mean.float())
+            policy.obs_std.copy_(self.std.float())
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"mean": self.mean.clone(), "var": self.var.clone(), "count": self.count}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.mean = state["mean"].double().clone()
+        self.var = state["var"].double().clone()
+        self.count = float(state["count"])
