@@ -12,7 +12,7 @@ from pogrl.actor.history import HistoryLayout
 from pogrl.learner.networks import PolicyNet
 from pogrl.learner.ppo_lstm.networks import RecurrentPolicyNet
 from pogrl.learner.rollout import RolloutBatch
-from pogrl.learner.views import View
+from pogrl.learner.views import CriticView, View
 from pogrl.proto import TrajectoryChunk
 
 
@@ -27,9 +27,10 @@ class OnPolicyAlgorithm(Protocol):
     batch_steps: int
     gamma: float
     gae_lambda: float
+    critic_view: CriticView  # "full": `values` and the value fit see the full-view histories
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        """V(h) for [n, input_dim] histories, shape [n]."""
+        """V(h) for [n, input_dim] histories (of the critic's view), shape [n]."""
         ...
 
     def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:

@@ -36,6 +36,11 @@ def mlp(in_dim: int, hidden: Sequence[int], activation: str, out_dim: int, out_g
     return nn.Sequential(*layers)
 
 
+def standardize_inputs(inputs: torch.Tensor, mean: torch.Tensor, std: torch.Tensor) -> torch.Tensor:
+    """clip((x - mean) / std, -OBS_CLIP, OBS_CLIP), elementwise."""
+    return ((inputs - mean) / std).clamp(-OBS_CLIP, OBS_CLIP)
+
+
 def tanh_log_det(pre_tanh: torch.Tensor) -> torch.Tensor:
     """log |d tanh(u)/du| = log(1 - tanh(u)^2), elementwise, in the stable form 2 (log 2 - u - softplus(-2u))."""
     return 2.0 * (_LOG2 - pre_tanh - softplus(-2.0 * pre_tanh))
@@ -75,7 +80,7 @@ class PolicyNet(nn.Module):
         """The body's input: clip((x - obs_mean) / obs_std, -5, 5) with spec.obs_norm, else x itself."""
         if not self.spec.obs_norm:
             return inputs
-        return ((inputs - self.obs_mean) / self.obs_std).clamp(-OBS_CLIP, OBS_CLIP)
+        return standardize_inputs(inputs, self.obs_mean, self.obs_std)
 
     def mean_log_std(self, inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Squashed Gaussian only: the pre-tanh mean and the clamped log std, each [n, action_dim]."""

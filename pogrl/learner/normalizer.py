@@ -11,7 +11,7 @@ from typing import Any
 
 import torch
 
-from pogrl.learner.networks import PolicyNet
+from pogrl.learner.networks import PolicyNet, standardize_inputs
 
 MIN_VARIANCE = 1e-2  # baselines: std = sqrt(max(var, 1e-2)), so a constant input does not blow up
 PRIOR_COUNT = 1e-4  # weight of the initial (mean 0, variance 1) estimate
@@ -41,6 +41,10 @@ class RunningMeanStd:
     @property
     def std(self) -> torch.Tensor:
         return self.var.clamp(min=MIN_VARIANCE).sqrt()
+
+    def apply(self, inputs: torch.Tensor) -> torch.Tensor:
+        """Standardised inputs, as the policy network computes them from the buffers `write_to` sets."""
+        return standardize_inputs(inputs, self.mean.float(), self.std.float())
 
     def write_to(self, policy: PolicyNet) -> None:
         """Copy mean and std into the policy's input buffers."""

@@ -10,6 +10,7 @@ import numpy as np
 from pogrl.proto import TrajectoryChunk
 
 View = Literal["acted", "full", "partial"]
+CriticView = Literal["same", "full"]  # "full": an asymmetric critic, the value/Q function sees the full view
 
 
 def chunk_view(

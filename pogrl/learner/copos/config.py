@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+from pogrl.learner.views import CriticView
+
 
 @dataclass(frozen=True)
 class COPOSConfig:
@@ -14,6 +16,7 @@ class COPOSConfig:
     gae_lambda: float = 0.98  # GAE lambda
     hidden: tuple[int, ...] = (32, 32)  # hidden layer widths (the "beta" part), policy and value networks
     activation: Literal["tanh", "relu"] = "tanh"
+    critic_view: CriticView = "same"  # "full": asymmetric critic, the value function sees the full-view history
     obs_norm: bool = True  # standardise the inputs with running statistics (the lab's baselines obfilter)
     kl: float = 0.01  # epsilon: bound on the mean KL(old || new)
     entropy_bound_discrete: float | Literal["auto"] = 0.01  # beta_H: H_new >= H_old - beta_H (paper table)

@@ -22,6 +22,7 @@ class PPO:
         self.batch_steps = config.batch_steps
         self.gamma = config.gamma
         self.gae_lambda = config.gae_lambda
+        self.critic_view = config.critic_view
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
         return self.model.value(inputs)

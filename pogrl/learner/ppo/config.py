@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from pogrl.learner.views import CriticView
+
 
 @dataclass(frozen=True)
 class PPOConfig:
@@ -17,6 +19,7 @@ class PPOConfig:
     lr: float = 3e-4  # Adam learning rate, policy and value
     hidden: tuple[int, ...] = (64, 64)  # hidden layer widths, policy and value networks
     activation: Literal["tanh", "relu"] = "tanh"
+    critic_view: CriticView = "same"  # "full": asymmetric critic, the value function sees the full-view history
     value_coef: float = 0.5  # weight of the value loss
     entropy_coef: float = 0.0  # weight of the entropy bonus
     max_grad_norm: float = 0.5  # gradient clipping by global norm

@@ -21,7 +21,7 @@ def ppo_loss(model: ActorCritic, batch: RolloutBatch, config: PPOConfig) -> tupl
     ratio = log_ratio.exp()
     surrogate = torch.min(ratio * advantages, ratio.clamp(1 - config.clip, 1 + config.clip) * advantages)
     policy_loss = -surrogate.mean()
-    value_loss = (model.value(batch.inputs) - batch.returns).pow(2).mean()
+    value_loss = (model.value(batch.value_inputs) - batch.returns).pow(2).mean()
     entropy = dist.entropy().mean()
     loss = policy_loss + config.value_coef * value_loss - config.entropy_coef * entropy
     with torch.no_grad():

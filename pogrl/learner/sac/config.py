@@ -6,8 +6,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from pogrl.learner.replay import REPLAY_MODES, ReplayMode
-
-CriticView = Literal["same", "full"]
+from pogrl.learner.views import CriticView
 
 
 @dataclass(frozen=True)

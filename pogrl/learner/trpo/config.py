@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from pogrl.learner.views import CriticView
+
 
 @dataclass(frozen=True)
 class TRPOConfig:
@@ -13,6 +15,7 @@ class TRPOConfig:
     gae_lambda: float = 0.98  # GAE lambda
     hidden: tuple[int, ...] = (32, 32)  # hidden layer widths, policy and value networks
     activation: Literal["tanh", "relu"] = "tanh"
+    critic_view: CriticView = "same"  # "full": asymmetric critic, the value function sees the full-view history
     obs_norm: bool = True  # standardise the inputs with running statistics (the lab's baselines obfilter)
     max_kl: float = 0.01  # trust region: bound on the mean KL(old || new)
     kl_tolerance: float = 1.5  # the line search accepts KL <= kl_tolerance * max_kl (reference: 1.5)

@@ -13,6 +13,7 @@ from pogrl.learner.normalizer import RunningMeanStd
 from pogrl.learner.rollout import RolloutBatch
 from pogrl.learner.trust_region.networks import PolicyAndValue
 from pogrl.learner.trust_region.value import fit_value
+from pogrl.learner.views import CriticView
 
 
 class TrustRegionSettings(Protocol):
@@ -37,6 +38,9 @@ class TrustRegionSettings(Protocol):
     def obs_norm(self) -> bool: ...
 
     @property
+    def critic_view(self) -> CriticView: ...
+
+    @property
     def vf_iters(self) -> int: ...
 
     @property
@@ -50,13 +54,16 @@ class TrustRegionAgent(ABC):
     """Subclasses supply `policy_step` (and extra state); the value network is fitted afterwards.
 
     With `obs_norm` (the lab's baselines obfilter) the input statistics are updated from each batch
-    before the policy step, and policy and value networks both see standardised inputs.
+    before the policy step, and policy and value networks both see standardised inputs (the value
+    network's own statistics: with an asymmetric critic its inputs are the full-view histories).
     """
 
     def __init__(self, layout: HistoryLayout, settings: TrustRegionSettings) -> None:
         self.settings = settings
         self.model = PolicyAndValue(layout, settings.hidden, settings.activation, settings.obs_norm)
         self.input_stats = RunningMeanStd(layout.input_dim) if settings.obs_norm else None
+        self.value_stats = RunningMeanStd(layout.input_dim) if settings.obs_norm else None
+        self.critic_view = settings.critic_view
         self.policy = self.model.policy
         self.value = self.model.value
         self.value_optimizer = torch.optim.Adam(self.value.parameters(), lr=settings.vf_lr)
@@ -77,17 +84,17 @@ class TrustRegionAgent(ABC):
         return None
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        return self.value(self.policy.normalize(inputs))
+        return self.value(inputs if self.value_stats is None else self.value_stats.apply(inputs))
 
     def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
-        if self.input_stats is not None:
+        if self.input_stats is not None and self.value_stats is not None:
             self.input_stats.update(batch.inputs)
             self.input_stats.write_to(self.policy)
+            self.value_stats.update(batch.value_inputs)
         info = self.policy_step(batch)
         self.rejected_steps += int(info["trust/rejected"])
         started = time.perf_counter()
-        with torch.no_grad():
-            value_inputs = self.policy.normalize(batch.inputs)
+        value_inputs = batch.value_inputs if self.value_stats is None else self.value_stats.apply(batch.value_inputs)
         info["loss/value"] = fit_value(self.value, self.value_optimizer, value_inputs, batch.returns,
                                        self.settings.vf_iters, self.settings.vf_minibatch, generator)
         info["time/value_s"] = time.perf_counter() - started
@@ -95,7 +102,9 @@ class TrustRegionAgent(ABC):
         return info
 
     def state_dict(self) -> dict[str, Any]:
-        stats = {} if self.input_stats is None else {"input_stats": self.input_stats.state_dict()}
+        stats: dict[str, Any] = {}
+        if self.input_stats is not None and self.value_stats is not None:
+            stats = {"input_stats": self.input_stats.state_dict(), "value_stats": self.value_stats.state_dict()}
         return {"model": self.model.state_dict(), "value_optimizer": self.value_optimizer.state_dict(),
                 "rejected_steps": self.rejected_steps, **stats, **self.extra_state()}
 
@@ -103,6 +112,7 @@ class TrustRegionAgent(ABC):
         self.model.load_state_dict(state["model"])
         self.value_optimizer.load_state_dict(state["value_optimizer"])
         self.rejected_steps = int(state["rejected_steps"])
-        if self.input_stats is not None:
+        if self.input_stats is not None and self.value_stats is not None:
             self.input_stats.load_state_dict(state["input_stats"])
+            self.value_stats.load_state_dict(state["value_stats"])
         self.load_extra_state(state)
