@@ -6,6 +6,7 @@ import copy
 import hashlib
 import json
 from dataclasses import dataclass
+from itertools import product
 from pathlib import Path
 from typing import Any
 
@@ -102,26 +103,23 @@ def expand(grid: GridConfig, check: bool = True) -> list[Cell]:
     cells: list[Cell] = []
     variants: list[Override | None] = list(grid.overrides) or [None]
     checked: set[str] = set()
-    for task in grid.axes.tasks:
-        for algo in grid.axes.algos:
-            for obs in grid.axes.obs:
-                for variant in variants:
-                    for seed in grid.axes.seed_list:
-                        values = {"task": task, "algo": algo, "obs": obs, "seed": seed}
-                        if any(matches(rule, values) for rule in grid.exclude):
-                            continue
-                        if variant is not None and not variant.applies(values):
-                            continue
-                        data = _cell_data(grid, task, algo, obs, seed, variant)
-                        name = f"{task}/{algo}-{obs}" + (f"-{variant.name}" if variant else "") + f"/seed-{seed}"
-                        try:
-                            config = build_config(data)
-                        except ConfigError as error:
-                            raise GridError(f"cell {name}: {error}") from error
-                        cell = Cell(task, algo, obs, seed, variant.name if variant else None, config)
-                        if check:
-                            _check_task(cell, checked)
-                        cells.append(cell)
+    cells_in_order = product(grid.axes.seed_list, grid.axes.tasks, grid.axes.algos, grid.axes.obs, variants)
+    for seed, task, algo, obs, variant in cells_in_order:  # seed-major: a grid cut short has whole seeds
+        values = {"task": task, "algo": algo, "obs": obs, "seed": seed}
+        if any(matches(rule, values) for rule in grid.exclude):
+            continue
+        if variant is not None and not variant.applies(values):
+            continue
+        data = _cell_data(grid, task, algo, obs, seed, variant)
+        name = f"{task}/{algo}-{obs}" + (f"-{variant.name}" if variant else "") + f"/seed-{seed}"
+        try:
+            config = build_config(data)
+        except ConfigError as error:
+            raise GridError(f"cell {name}: {error}") from error
+        cell = Cell(task, algo, obs, seed, variant.name if variant else None, config)
+        if check:
+            _check_task(cell, checked)
+        cells.append(cell)
     if not cells:
         raise GridError(f"grid {grid.name!r} has no cells (everything excluded?)")
     return cells

@@ -23,11 +23,11 @@ def grid(**extra: object) -> dict[str, object]:
 
 def test_expansion_is_the_product_with_deterministic_directories() -> None:
     cells = expand(parse_grid(grid()))
-    assert [c.cell_id for c in cells] == [
-        "cartpole/ppo-partial/seed-0", "cartpole/ppo-partial/seed-1",
-        "cartpole/ppo-guided/seed-0", "cartpole/ppo-guided/seed-1",
+    assert [c.cell_id for c in cells] == [  # seed-major: every method's seed 0 runs before any seed 1
+        "cartpole/ppo-partial/seed-0", "cartpole/ppo-guided/seed-0",
+        "cartpole/ppo-partial/seed-1", "cartpole/ppo-guided/seed-1",
     ]
-    assert [c.config.seed for c in cells] == [0, 1, 0, 1]
+    assert [c.config.seed for c in cells] == [0, 0, 1, 1]
     assert all(c.config.steps == 1000 and c.config.actors == 1 for c in cells)
     assert len({c.config.run_id for c in cells}) == 4
     assert [c.cell_id for c in expand(parse_grid(grid()))] == [c.cell_id for c in cells]
