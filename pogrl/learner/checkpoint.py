@@ -1,4 +1,8 @@
-"""Atomic checkpoints of a learner: write to a temporary file, then rename over the old one."""
+"""Atomic checkpoints of a learner: write to a temporary file, then rename over the old one.
+
+The learner's state goes to CHECKPOINT_FILE; SAC's replay buffer, optionally and on a slower cadence,
+to REPLAY_FILE (same format, same atomic write; it is large, so it is written less often).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from typing import Any
 import torch
 
 CHECKPOINT_FILE = "checkpoint.pt"
+REPLAY_FILE = "replay.pt"
 FORMAT = 1
 
 

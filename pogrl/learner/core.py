@@ -13,8 +13,19 @@ from torch import nn
 
 from pogrl.actor.history import HistoryLayout
 from pogrl.learner.episodes import EpisodeTracker
+from pogrl.learner.lag import LagWindow, check_policy_lag
 from pogrl.learner.networks import tensors_from_module
-from pogrl.proto import PROTOCOL_MAJOR, PolicySpec, PolicyWeights, ProtocolError, SampleReport, TrajectoryChunk
+from pogrl.proto import (
+    PROTOCOL_MAJOR,
+    PolicySpec,
+    PolicyWeights,
+    ProtocolError,
+    RejectReason,
+    SampleReport,
+    TrajectoryChunk,
+)
+
+DROP_REASONS = ("policy_lag", "not_accepting")  # the learner's own drops, always in the metrics record
 
 
 @dataclass
@@ -29,12 +40,14 @@ class Counters:
 class LearnerCore(ABC):
     """The ledger of a learner; subclasses decide what to do with admitted chunks and when to update.
 
-    `accepting`, `done`, `work`, `state_dict` and `load_state_dict` come from the subclass.
+    `accepting`, `done`, `work`, `state_dict` and `load_state_dict` come from the subclass. A chunk's
+    way in: `admit` (duplicates), `check_lag` (over `max_policy_lag`, None for no limit), then the
+    subclass's own rule, then `accept` (the count). Every drop is counted under its reason.
     """
 
     def __init__(
         self, run_id: str, learner_id: str, layout: HistoryLayout, target_samples: int, seed: int,
-        discount: float | None,
+        discount: float | None, max_policy_lag: int | None = None,
     ) -> None:
         self.run_id = run_id
         self.learner_id = learner_id
@@ -46,6 +59,8 @@ class LearnerCore(ABC):
         self.episodes = EpisodeTracker(discount=discount if discount is not None else 1.0)
         self.reports_discounted = discount is not None
         self._seen: dict[str, set[int]] = {}
+        self.max_policy_lag = max_policy_lag
+        self.lag = LagWindow()
 
     @property
     @abstractmethod
@@ -92,11 +107,31 @@ class LearnerCore(ABC):
         seen.add(chunk.seq)
         self.episodes.add(chunk)
 
+    def check_lag(self, chunk: TrajectoryChunk) -> int:
+        """The chunk's policy lag; raises (and counts) ProtocolError 'policy_lag' when it is over the limit."""
+        try:
+            return check_policy_lag(self.counters.policy_version, chunk.policy_version, self.max_policy_lag)
+        except ProtocolError:
+            self.counters.dropped["policy_lag"] += 1
+            raise
+
+    def drop(self, reason: RejectReason, detail: str) -> ProtocolError:
+        """Count a chunk the learner will not use; the error to raise."""
+        self.counters.dropped[reason] += 1
+        return ProtocolError(reason, detail)
+
+    def accept(self, chunk: TrajectoryChunk, lag: int) -> None:
+        """Count a chunk's new samples as accepted (the global counter) and their lag."""
+        self.counters.accepted_samples += chunk.n_new
+        self.lag.add(lag, chunk.n_new)
+
     def reject(self, reason: str) -> None:
         """Count a message the service could not decode."""
         self.counters.dropped[reason] += 1
 
     def common_metrics(self) -> dict[str, float | None]:
+        """The record every iteration shares; it closes the iteration's policy-lag window."""
+        lag_mean, lag_max = self.lag.take()
         metrics: dict[str, float | None] = {
             "iteration": self.counters.iteration,
             "policy_version": self.counters.policy_version,
@@ -104,9 +139,12 @@ class LearnerCore(ABC):
             "episodes": self.episodes.completed,
             "return_last40": _finite_or_none(self.episodes.mean_return()),
             "discounted_return_last40": _finite_or_none(self.episodes.mean_discounted_return()),
-            "dropped/stale": self.counters.dropped["stale"],
+            "policy_lag/mean": lag_mean,  # versions behind, over the samples accepted this iteration
+            "policy_lag/max": lag_max,
             "duplicates": self.counters.duplicates,
         }
+        for reason in sorted({*DROP_REASONS, *self.counters.dropped}):
+            metrics[f"dropped/{reason}"] = self.counters.dropped[reason]
         for view, value in self.episodes.mean_return_by_view().items():
             metrics[f"return_last40/{view}"] = value
         return metrics

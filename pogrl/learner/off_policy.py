@@ -34,8 +34,9 @@ class OffPolicyLearner(LearnerCore):
         discount: float | None = None,
         iteration_updates: int = 1000,
         max_ahead_steps: int = 1000,
+        max_policy_lag: int | None = None,
     ) -> None:
-        super().__init__(run_id, learner_id, layout, target_samples, seed, discount)
+        super().__init__(run_id, learner_id, layout, target_samples, seed, discount, max_policy_lag)
         self.algorithm = algorithm
         self.replay = ReplayBuffer(layout, algorithm.config.buffer_size)
         self.iteration_updates = iteration_updates
@@ -66,10 +67,13 @@ class OffPolicyLearner(LearnerCore):
                 and len(self.replay) >= self.algorithm.config.batch_size)
 
     def ingest(self, chunk: TrajectoryChunk) -> None:
-        """Every chunk seen once enters the replay, whatever policy version acted it."""
+        """Every chunk seen once enters the replay, whatever policy version acted it, unless it is over
+        `max_policy_lag` (None, the default: no limit). Chunks in flight when pacing stops the actors
+        are still taken: they were stepped, and the updates they call for run before `done`."""
         self.admit(chunk)
+        lag = self.check_lag(chunk)
         self.replay.add_chunk(chunk)
-        self.counters.accepted_samples += chunk.n_new
+        self.accept(chunk, lag)
 
     def work(self, p_partial: float, relabel_p: float | None = None) -> dict[str, float | None] | None:
         """Up to UPDATES_PER_WORK due updates; the metrics when an iteration's updates are complete."""

@@ -12,13 +12,19 @@ from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.core import Counters, LearnerCore
 from pogrl.learner.rollout import assemble
 from pogrl.learner.views import View, relabel_flags
-from pogrl.proto import PolicySpec, ProtocolError, TrajectoryChunk
+from pogrl.proto import PolicySpec, TrajectoryChunk
 
 __all__ = ["Counters", "OnPolicyLearner"]
 
 
 class OnPolicyLearner(LearnerCore):
-    """An on-policy algorithm on batches of chunks of the current policy version; no bus."""
+    """An on-policy algorithm on batches of chunks of the current policy version; no bus.
+
+    `max_policy_lag` 0 (the default) trains every batch on samples of one version only; above 0, a
+    batch also takes samples of up to that many versions back. PPO's ratio uses the log-probabilities
+    of the policy that acted them (and clips it); TRPO and COPOS take the current policy as the
+    acting one, so the run config keeps them at 0.
+    """
 
     def __init__(
         self,
@@ -30,8 +36,9 @@ class OnPolicyLearner(LearnerCore):
         seed: int,
         discount: float | None = None,
         view: View = "acted",
+        max_policy_lag: int = 0,
     ) -> None:
-        super().__init__(run_id, learner_id, layout, target_samples, seed, discount)
+        super().__init__(run_id, learner_id, layout, target_samples, seed, discount, max_policy_lag)
         self.algorithm = algorithm
         self.view = view
         self._batch: list[TrajectoryChunk] = []
@@ -57,16 +64,16 @@ class OnPolicyLearner(LearnerCore):
         return not self.batch_full and self.counters.accepted_samples < self.target_samples
 
     def ingest(self, chunk: TrajectoryChunk) -> None:
-        """Take a decoded chunk; raises ProtocolError (duplicate, stale) when it is not trained on."""
+        """Take a decoded chunk; raises ProtocolError (duplicate, policy_lag, not_accepting) when it is
+        not trained on."""
         self.admit(chunk)
-        if chunk.policy_version != self.counters.policy_version or not self.accepting:
-            self.counters.dropped["stale"] += 1
-            raise ProtocolError(
-                "stale", f"chunk of version {chunk.policy_version}, learner at {self.counters.policy_version}"
-            )
+        lag = self.check_lag(chunk)
+        if not self.accepting:
+            raise self.drop("not_accepting", f"chunk {chunk.actor_id}/{chunk.seq} arrived with the batch full "
+                                             "or the budget spent")
         self._batch.append(chunk)
         self._batch_samples += chunk.n_new
-        self.counters.accepted_samples += chunk.n_new
+        self.accept(chunk, lag)
 
     @property
     def update_due(self) -> bool:
@@ -93,7 +100,8 @@ class OnPolicyLearner(LearnerCore):
         if isinstance(algo, SequenceAlgorithm):
             batch = algo.make_batch(self._batch, self.layout, self.view, flags)
         else:
-            batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags)
+            batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags,
+                             algo.critic_view)
         diagnostics = algo.update(batch, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1

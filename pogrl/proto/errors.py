@@ -13,7 +13,8 @@ RejectReason = Literal[
     "oversized",  # payload larger than the channel allows
     "unknown_run",  # addressed to another run
     "duplicate",  # a chunk already ingested
-    "stale",  # produced by a policy version the learner no longer trains
+    "policy_lag",  # acted by a policy more than max_policy_lag versions behind the learner's (or ahead of it)
+    "not_accepting",  # arrived while the learner took no samples (on-policy: batch full or budget spent)
 ]
 
 

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 from pogrl.proto import PROTOCOL_MAJOR, MixingState, SampleReport
 from pogrl.proto.messages import Phase
-from pogrl.scheduler.schedules import Schedule
+from pogrl.scheduler.schedules import Schedule, schedule_from_dict, schedule_to_dict
+
+STATE_FORMAT = 1
 
 
 @dataclass(frozen=True)
@@ -30,6 +33,7 @@ class SchedulerCore:
         self.state = SchedulerState()
         self._seq = 0
         self._pending: tuple[int, Schedule] | None = None  # (iteration it was asked at, schedule)
+        self._restored = False  # state from a file: the next report is taken even if it is behind it
 
     def set_schedule(self, schedule: Schedule) -> None:
         """Take `schedule` from the learner's next iteration on (the batch in progress keeps its own)."""
@@ -38,10 +42,14 @@ class SchedulerCore:
     def on_report(self, report: SampleReport) -> bool:
         """Take a learner report; True when the broadcast state changed.
 
-        The counter only moves forward: a late or reordered report never lowers it.
+        The counter only moves forward: a late or reordered report never lowers it. The one exception
+        is the first report after `load_state_dict`: the learner's count is the truth, and a learner
+        resumed from an older checkpoint than the scheduler's saved state restarts the count there.
         """
-        if (report.accepted_samples, report.iteration) < (self.state.global_samples, self.state.iteration):
+        behind = (report.accepted_samples, report.iteration) < (self.state.global_samples, self.state.iteration)
+        if behind and not self._restored:
             return False
+        self._restored = False
         new = replace(
             self.state,
             global_samples=report.accepted_samples,
@@ -82,3 +90,34 @@ class SchedulerCore:
             paused=self.state.paused,
             accepting=self.state.accepting,
         )
+
+    def state_dict(self) -> dict[str, Any]:
+        """What a restarted scheduler needs to go on: the counters, pause, schedule and broadcast seq.
+
+        Whether a learner is alive, accepting or done is not kept: the next report says.
+        """
+        state = self.state
+        return {
+            "format": STATE_FORMAT,
+            "run_id": self.run_id,
+            "global_samples": state.global_samples,
+            "iteration": state.iteration,
+            "policy_version": state.policy_version,
+            "paused": state.paused,
+            "seq": self._seq,
+            "schedule": schedule_to_dict(self.schedule),
+            "pending": None if self._pending is None else [self._pending[0], schedule_to_dict(self._pending[1])],
+        }
+
+    def load_state_dict(self, data: dict[str, Any]) -> None:
+        """Take a `state_dict` of this run; ValueError for another run or format."""
+        if data.get("format") != STATE_FORMAT or data.get("run_id") != self.run_id:
+            raise ValueError(f"scheduler state of format {data.get('format')} and run {data.get('run_id')!r}; "
+                             f"this scheduler reads format {STATE_FORMAT} of run {self.run_id!r}")
+        pending = data["pending"]
+        self.schedule = schedule_from_dict(data["schedule"])
+        self._pending = None if pending is None else (int(pending[0]), schedule_from_dict(pending[1]))
+        self._seq = int(data["seq"])
+        self.state = SchedulerState(global_samples=int(data["global_samples"]), iteration=int(data["iteration"]),
+                                    policy_version=int(data["policy_version"]), paused=bool(data["paused"]))
+        self._restored = True

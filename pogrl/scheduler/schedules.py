@@ -6,11 +6,12 @@ batches this equals the paper's iterations times the batch size.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 ObsSetting = Literal["full", "partial", "guided"]
 ScheduleKind = Literal["linear", "cosine", "step", "exponential", "table"]
@@ -139,3 +140,33 @@ def make_schedule(
     if kind == "exponential":
         return ExponentialSchedule(mix, rate)
     return LinearSchedule(mix)
+
+
+_SCHEDULE_TYPES: dict[str, type] = {cls.__name__: cls for cls in (
+    LinearSchedule, CosineSchedule, StepSchedule, ExponentialSchedule, TableSchedule, ConstantSchedule)}
+
+
+def schedule_to_dict(schedule: Schedule) -> dict[str, Any]:
+    """A JSON-ready description of one of the schedules above (what the scheduler's state file holds)."""
+    name = type(schedule).__name__
+    if _SCHEDULE_TYPES.get(name) is not type(schedule):
+        raise ValueError(f"{name} is not a schedule this module can save")
+    fields = dataclasses.asdict(schedule)  # type: ignore[call-overload]
+    if isinstance(schedule, TableSchedule):
+        fields["points"] = [list(point) for point in schedule.points]
+    return {"kind": name, **fields}
+
+
+def schedule_from_dict(data: dict[str, Any]) -> Schedule:
+    """The schedule `schedule_to_dict` described; ValueError for anything else."""
+    fields = dict(data)
+    cls = _SCHEDULE_TYPES.get(str(fields.pop("kind", "")))
+    if cls is None:
+        raise ValueError(f"unknown schedule {data.get('kind')!r}")
+    if cls is TableSchedule:
+        fields["points"] = tuple((int(x), float(p)) for x, p in fields.get("points", ()))
+    try:
+        schedule: Schedule = cls(**fields)
+    except TypeError as error:
+        raise ValueError(f"schedule {data}: {error}") from error
+    return schedule

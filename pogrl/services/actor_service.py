@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 
 import torch
 
@@ -33,8 +34,15 @@ def actor_seed(run_seed: int, actor_index: int, restart: int = 0) -> int:
 
 
 class ActorService:
-    def __init__(self, bus: Bus, config: RunConfig, process_id: str, actor_index: int, restart: int = 0) -> None:
+    """`slowdown` is a fault-injection knob for tests (`pogrl actor --slowdown K`): after each step the
+    actor waits K - 1 times as long as the step took, so it runs K times slower than it would."""
+
+    def __init__(self, bus: Bus, config: RunConfig, process_id: str, actor_index: int, restart: int = 0,
+                 slowdown: float = 1.0) -> None:
+        if slowdown < 1.0:
+            raise ValueError(f"slowdown must be at least 1, got {slowdown}")
         torch.set_num_threads(config.torch_threads)
+        self.slowdown = slowdown
         self.bus = bus
         self.config = config
         self.process_id = process_id
@@ -48,17 +56,25 @@ class ActorService:
         self.policy: AnyActingPolicy | None = None
         self.mixing: MixingState | None = None
         self._weights_decoder = Decoder(PolicyWeights)
-        self._learners: set[str] = set()
-        self._learners_lock = threading.Lock()
+        self._alive: dict[str, set[str]] = {"learner": set(), "scheduler": set()}  # liveliness keys by role
+        self._alive_lock = threading.Lock()
 
-    def _on_learner(self, key: str, alive: bool) -> None:
-        with self._learners_lock:
-            (self._learners.add if alive else self._learners.discard)(key)
+    def _watch(self, role: str) -> Callable[[str, bool], None]:
+        def on_change(key: str, alive: bool) -> None:
+            with self._alive_lock:
+                (self._alive[role].add if alive else self._alive[role].discard)(key)
+        return on_change
 
     @property
     def learner_alive(self) -> bool:
-        with self._learners_lock:
-            return bool(self._learners)
+        with self._alive_lock:
+            return bool(self._alive["learner"])
+
+    @property
+    def scheduler_alive(self) -> bool:
+        """Without a scheduler the MixingState is frozen (count, p_partial, pacing): the actor waits."""
+        with self._alive_lock:
+            return bool(self._alive["scheduler"])
 
     def _take_weights(self, payload: bytes) -> None:
         try:
@@ -77,16 +93,15 @@ class ActorService:
             self.policy = policy
 
     def acting_p_partial(self, state: MixingState) -> float:
-        """Relabel mode acts on full views; the learner makes the batch partial."""
-        relabel = self.config.obs == "guided" and self.config.guided_mode == "relabel"
-        return 0.0 if relabel else state.p_partial
+        return self.config.acting_p_partial(state.p_partial)
 
     def can_act(self) -> bool:
         state, policy = self.mixing, self.policy
         if state is None or policy is None:
             return False
         current = self.config.off_policy or policy.version == state.policy_version  # SAC acts on any version
-        return state.phase == "training" and not state.paused and state.accepting and current and self.learner_alive
+        return (state.phase == "training" and not state.paused and state.accepting and current and self.learner_alive
+                and self.scheduler_alive)
 
     def run(self, stop: threading.Event) -> None:
         wake = threading.Event()
@@ -96,7 +111,8 @@ class ActorService:
         mixing_decoder, command_decoder = Decoder(MixingState), Decoder(Command)
         stats = StatsPublisher(self.bus, self.keys, "actor", self.process_id, self.config.stats_interval_s)
         self.bus.token(self.keys.alive("actor", self.process_id))
-        self.bus.watch_alive(self.keys.all_alive("learner"), self._on_learner)  # no learner: actors pause
+        self.bus.watch_alive(self.keys.all_alive("learner"), self._watch("learner"))  # no learner: actors pause
+        self.bus.watch_alive(self.keys.all_alive("scheduler"), self._watch("scheduler"))  # nor without a scheduler
         for payload in self.bus.query(self.keys.weights, WEIGHTS_QUERY_TIMEOUT_S):
             self._take_weights(payload)
         chunk_key = self.keys.chunk(self.process_id)
@@ -131,8 +147,11 @@ class ActorService:
                     continue
                 assert self.policy is not None
                 assert self.mixing is not None
+                started = time.perf_counter()
                 for chunk in self.core.step(self.policy, self.acting_p_partial(self.mixing)):
                     self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                if self.slowdown > 1.0:
+                    stop.wait((self.slowdown - 1.0) * (time.perf_counter() - started))
                 stats.maybe_publish(self.policy.version, self.core.env_steps,
                                     {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})
         finally:

@@ -37,13 +37,15 @@ def _config(path: Path | None, **overrides: Any) -> RunConfig:
 @app.command()
 def train(
     task: Annotated[str | None, typer.Option(help="Task id: cartpole, gym:<id>, rocksample-4-4, ...")] = None,
-    algo: Annotated[str | None, typer.Option(help="Algorithm: ppo.")] = None,
+    algo: Annotated[str | None, typer.Option(help="Algorithm: ppo, ppo-lstm, copos, trpo or sac.")] = None,
     obs: Annotated[str | None, typer.Option(help="full, partial or guided.")] = None,
     steps: Annotated[int | None, typer.Option(help="Sample budget.")] = None,
     actors: Annotated[int | None, typer.Option(help="Actor processes.")] = None,
     seed: Annotated[int | None, typer.Option()] = None,
     mask: Annotated[str | None, typer.Option(help="Dims zeroed in the partial view, e.g. 1,3 or 2-6.")] = None,
     n_mix: Annotated[int | None, typer.Option(help="Guided: samples until p_partial is 1.")] = None,
+    guided_mode: Annotated[str | None, typer.Option(
+        help="Guided, on-policy: act (each step's view drawn on the actor) or relabel (paper's Algorithm 1).")] = None,
     run_dir: Annotated[Path, typer.Option(help="Where config, metrics, policy and summary go.")] = Path("runs/latest"),
     config: ConfigOpt = None,
     resume: Annotated[Path | None, typer.Option(help="Continue the run in this directory from its checkpoint.")] = None,
@@ -63,7 +65,7 @@ def train(
             run_config, run_dir = resume_config(resume, steps=steps, actors=actors), resume
         else:
             run_config = _config(config, task=task, algo=algo, obs=obs, steps=steps, actors=actors, seed=seed,
-                                 mask=mask, n_mix=n_mix)
+                                 mask=mask, n_mix=n_mix, guided_mode=guided_mode)
         summary = runner(run_config, run_dir, progress=progress, resume=resume is not None,
                          api_port=api_port if api else None)
     except ConfigError as error:
@@ -100,13 +102,21 @@ def router(
 
 
 @app.command()
-def scheduler(config: ConfigOpt = None, connect: ConnectOpt = None, parent_pid: ParentOpt = None) -> None:
+def scheduler(
+    config: ConfigOpt = None,
+    connect: ConnectOpt = None,
+    run_dir: Annotated[Path | None, typer.Option(help="Where the scheduler keeps its state file.")] = None,
+    resume: Annotated[bool, typer.Option(help="Start from RUN_DIR's scheduler state.")] = False,
+    parent_pid: ParentOpt = None,
+) -> None:
     """The scheduler: global sample counter and mixing probability."""
     from pogrl.services.scheduler_service import SchedulerService
 
     run_config = _config(config)
+    if run_dir:
+        run_dir.mkdir(parents=True, exist_ok=True)
     serve_role(bus_settings_for(run_config, connect), parent_pid,
-           lambda bus, stop: SchedulerService(bus, run_config).run(stop))
+           lambda bus, stop: SchedulerService(bus, run_config, run_dir=run_dir, resume=resume).run(stop))
 
 
 @app.command()
@@ -133,6 +143,8 @@ def actor(
     connect: ConnectOpt = None,
     index: Annotated[int, typer.Option(help="Actor index: names it and seeds it.")] = 0,
     restart: Annotated[int, typer.Option(help="How many times this actor was restarted (reseeds it).")] = 0,
+    slowdown: Annotated[float, typer.Option(
+        help="Fault injection (tests): each step takes this many times as long as it would.", min=1.0)] = 1.0,
     parent_pid: ParentOpt = None,
 ) -> None:
     """An actor: steps environments, publishes chunks."""
@@ -140,7 +152,8 @@ def actor(
 
     run_config = _config(config)
     serve_role(bus_settings_for(run_config, connect), parent_pid,
-           lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index, restart).run(stop))
+           lambda bus, stop: ActorService(bus, run_config, f"actor-{index}", index, restart,
+                                          slowdown=slowdown).run(stop))
 
 
 def main() -> None:

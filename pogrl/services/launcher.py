@@ -25,6 +25,7 @@ from pogrl.services.supervisor import ActorSupervisor
 from pogrl.services.zenoh_bus import connect_when_ready
 
 CONFIG_FILE = "config.yaml"
+ENDPOINT_FILE = "router_endpoint"  # the run's router, for processes that attach later (pogrl robot)
 POLL_S = 0.2
 
 
@@ -121,6 +122,7 @@ def train_processes(
     check_task(config)
     config_path = prepare_run_dir(config, run_dir)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
+    (run_dir / ENDPOINT_FILE).write_text(endpoint + "\n")
     group = ProcessGroup(run_dir / "logs")
     common = ["--config", str(config_path), "--connect", endpoint]
     keys = Keys(config.run_id)
@@ -130,10 +132,11 @@ def train_processes(
         bus = connect_when_ready(BusSettings(mode="client", connect=[endpoint]), lambda: router.process.poll() is None)
         try:
             watch = Watch(bus, keys)
-            group.start("scheduler", ["scheduler", *common])
+            resuming = ["--resume"] if resume else []
+            group.start("scheduler", ["scheduler", *common, "--run-dir", str(run_dir), *resuming])
             if api_port is not None:
                 group.start("api", ["api", *common, "--api-port", str(api_port)])
-            group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *(["--resume"] if resume else [])])
+            group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *resuming])
             actors = ActorSupervisor(
                 group, lambda i, restart: ["actor", *common, "--index", str(i), "--restart", str(restart)],
                 config.actors)
@@ -172,7 +175,8 @@ def train_in_process(
         buses.append(MemoryBus(hub))
         return buses[-1]
 
-    services: list[Any] = [SchedulerService(bus(), config), LearnerService(bus(), config, run_dir, resume=resume)]
+    services: list[Any] = [SchedulerService(bus(), config, run_dir=run_dir, resume=resume),
+                           LearnerService(bus(), config, run_dir, resume=resume)]
     services += [ActorService(bus(), config, f"actor-{i}", i) for i in range(config.actors)]
     errors: list[BaseException] = []
 

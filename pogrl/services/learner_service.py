@@ -27,7 +27,7 @@ from pogrl.learner.artifacts import (
     write_json_atomic,
 )
 from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
-from pogrl.learner.checkpoint import CHECKPOINT_FILE, load_checkpoint, save_checkpoint
+from pogrl.learner.checkpoint import CHECKPOINT_FILE, REPLAY_FILE, load_checkpoint, save_checkpoint
 from pogrl.learner.copos import COPOS
 from pogrl.learner.core import LearnerCore
 from pogrl.learner.off_policy import OffPolicyLearner
@@ -39,6 +39,7 @@ from pogrl.learner.trpo import TRPO
 from pogrl.learner.views import View
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, LearnerMetrics, ProtocolError, TrajectoryChunk, encode
 from pogrl.scheduler import Schedule
+from pogrl.scheduler.schedules import schedule_from_dict, schedule_to_dict
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
@@ -71,9 +72,10 @@ def build_core(config: RunConfig, learner_id: str, layout: HistoryLayout, task: 
         sac = SAC(layout, config.sac, np.asarray(space.low), np.asarray(space.high), seed=config.seed)
         return OffPolicyLearner(config.run_id, learner_id, layout, sac, config.steps, config.seed,
                                 discount=task.discount, iteration_updates=config.sac_iteration_updates,
-                                max_ahead_steps=config.sac_max_ahead_steps)
+                                max_ahead_steps=config.sac_max_ahead_steps, max_policy_lag=config.policy_lag_limit)
     return OnPolicyLearner(config.run_id, learner_id, layout, build_algorithm(config, layout), config.steps,
-                           config.seed, discount=task.discount, view=_VIEWS[config.obs])
+                           config.seed, discount=task.discount, view=_VIEWS[config.obs],
+                           max_policy_lag=config.policy_lag_limit or 0)
 
 
 class LearnerService:
@@ -99,25 +101,56 @@ class LearnerService:
         self._weights = encode(self.core.weights())
         self._started = time.monotonic()
         self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
+        self._last_replay_checkpoint = self.core.counters.iteration
         self.finished = threading.Event()
 
     @property
     def checkpoint_path(self) -> Path | None:
         return self.run_dir / CHECKPOINT_FILE if self.run_dir else None
 
+    @property
+    def replay_path(self) -> Path | None:
+        """Where SAC's replay is saved, when `replay_checkpoint_every` turns it on."""
+        if self.run_dir is None or not self.config.replay_checkpoint_every or not isinstance(self.core,
+                                                                                              OffPolicyLearner):
+            return None
+        return self.run_dir / REPLAY_FILE
+
     def _resume(self) -> None:
         if self.checkpoint_path is None:
             raise ValueError("resuming needs a run directory")
-        self.core.load_state_dict(load_checkpoint(self.checkpoint_path))
+        state = load_checkpoint(self.checkpoint_path)
+        self.core.load_state_dict(state)
+        if "schedule" in state:  # set_schedule changes outlive the process
+            self.schedule = schedule_from_dict(state["schedule"]["current"])
+            pending = state["schedule"]["pending"]
+            self._pending_schedule = None if pending is None else schedule_from_dict(pending)
         if self.metrics:
             self.metrics.truncate_after(self.core.counters.iteration)
+        replay = self.replay_path
+        if replay is not None and replay.exists() and isinstance(self.core, OffPolicyLearner):
+            self.core.replay.load_state_dict(load_checkpoint(replay))
+            log.info("replay restored: %d transitions", len(self.core.replay))
         log.info("resumed at iteration %d, %d samples, policy version %d", self.core.counters.iteration,
                  self.core.counters.accepted_samples, self.core.counters.policy_version)
 
-    def checkpoint(self) -> None:
-        if self.checkpoint_path is not None:
-            save_checkpoint(self.checkpoint_path, self.core.state_dict())
-            self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
+    def checkpoint(self, replay: bool = False) -> None:
+        """The learner's state; then the replay if asked or due (`replay_checkpoint_every` iterations
+        since the last). The replay is written right after the state of the same iteration, so a
+        resumed learner never holds transitions its counters do not include."""
+        if self.checkpoint_path is None:
+            return
+        state = self.core.state_dict()
+        state["schedule"] = {"current": schedule_to_dict(self.schedule), "pending": None
+                             if self._pending_schedule is None else schedule_to_dict(self._pending_schedule)}
+        save_checkpoint(self.checkpoint_path, state)
+        iteration = self.core.counters.iteration
+        self._last_checkpoint = (iteration, time.monotonic())
+        path = self.replay_path
+        due = iteration - self._last_replay_checkpoint >= self.config.replay_checkpoint_every
+        if path is not None and isinstance(self.core, OffPolicyLearner) and (replay or due):
+            save_checkpoint(path, self.core.replay.state_dict())
+            self._last_replay_checkpoint = iteration
 
     def _maybe_checkpoint(self) -> None:
         iteration, at = self._last_checkpoint
@@ -144,10 +177,14 @@ class LearnerService:
             before = self.core.counters.accepted_samples
             for sample in chunks.inbox.drain():
                 try:
-                    self.core.ingest(chunk_decoder.decode(sample.payload, self.config.run_id))
+                    chunk = chunk_decoder.decode(sample.payload, self.config.run_id)
                 except ProtocolError as error:
-                    if error.reason not in ("duplicate", "stale"):
-                        self.core.reject(error.reason)
+                    self.core.reject(error.reason)
+                    self.rejections.add(error)
+                    continue
+                try:
+                    self.core.ingest(chunk)  # counts its own drops (duplicate, policy_lag, not_accepting)
+                except ProtocolError as error:
                     self.rejections.add(error)
             for sample in commands.inbox.drain():
                 try:
@@ -159,7 +196,7 @@ class LearnerService:
                 if command.command == "stop":
                     stop.set()
                 elif command.command == "checkpoint":
-                    self.checkpoint()
+                    self.checkpoint(replay=True)
                 elif command.command == "set_schedule":
                     self._reschedule(command)
             accepting = self.core.accepting
@@ -248,7 +285,7 @@ class LearnerService:
         return summary
 
     def _finish(self) -> None:
-        self.checkpoint()
+        self.checkpoint(replay=True)
         if self.run_dir:
             policy, _ = self.core.policy_module()
             save_policy(self.run_dir / POLICY_FILE, policy, self.layout, self.core.counters.policy_version)

@@ -2,61 +2,119 @@
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
+from pathlib import Path
+from typing import Any
 
 from pogrl.proto import Command, Decoder, Keys, ProtocolError, SampleReport, encode
 from pogrl.scheduler import SchedulerCore
-from pogrl.services.bus import Bus
+from pogrl.scheduler.persistence import SCHEDULER_STATE_FILE, load_state, save_state
+from pogrl.services.bus import Bus, Subscription
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
 
+log = logging.getLogger("pogrl")
+SAVE_INTERVAL_S = 0.2  # counters alone are rewritten at most this often (commands and schedule switches at once)
+_OPERATOR_STATE = ("paused", "schedule", "pending")  # saved as soon as they change
+
 
 class SchedulerService:
-    def __init__(self, bus: Bus, config: RunConfig, process_id: str = "scheduler") -> None:
+    """With a run directory, the scheduler keeps its state in SCHEDULER_STATE_FILE there; with
+    `resume`, it starts from that file (a restarted scheduler, or `pogrl train --resume`)."""
+
+    def __init__(self, bus: Bus, config: RunConfig, process_id: str = "scheduler", run_dir: Path | None = None,
+                 resume: bool = False) -> None:
         self.bus = bus
         self.config = config
         self.process_id = process_id
         self.keys = Keys(config.run_id)
         self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule())
         self.rejections = RejectionLog("scheduler")
+        self.state_path = run_dir / SCHEDULER_STATE_FILE if run_dir else None
+        self._reports, self._commands = Decoder(SampleReport), Decoder(Command)
+        self._saved: dict[str, Any] | None = None
+        self._saved_at = float("-inf")
+        if resume:
+            self._restore()
+
+    def _restore(self) -> None:
+        state = load_state(self.state_path) if self.state_path else None
+        if state is None:
+            log.warning("no scheduler state to resume from at %s; the counter comes from the learner's next report",
+                        self.state_path)
+            return
+        self.core.load_state_dict(state)
+        self._saved = state
+        log.info("scheduler resumed at %d samples, iteration %d, p_partial %.4f", self.core.state.global_samples,
+                 self.core.state.iteration, self.core.p_partial())
+
+    def save(self, force: bool = False) -> None:
+        """Write the state file when it changed: at once for a pause or a schedule, at most every
+        SAVE_INTERVAL_S for the counters alone (unless forced). What a crash loses of the counters, the
+        learner's next report brings back; what an operator asked for is never lost."""
+        if self.state_path is None:
+            return
+        state, saved = self.core.state_dict(), self._saved or {}
+        if not force and all(state[k] == saved.get(k) for k in _OPERATOR_STATE):
+            if time.monotonic() - self._saved_at < SAVE_INTERVAL_S:
+                return
+            if all(state[k] == saved.get(k) for k in state if k != "seq"):
+                return
+        save_state(self.state_path, state)
+        self._saved = state
+        self._saved_at = time.monotonic()
 
     def run(self, stop: threading.Event) -> None:
         wake = threading.Event()
         reports = self.bus.subscribe(self.keys.report, wake=wake)
         commands = self.bus.subscribe(self.keys.command, wake=wake)
-        report_decoder, command_decoder = Decoder(SampleReport), Decoder(Command)
         stats = StatsPublisher(self.bus, self.keys, "scheduler", self.process_id, self.config.stats_interval_s)
         self.bus.token(self.keys.alive("scheduler", self.process_id))
-        interval = self.config.mixing_interval_s
         last_broadcast = 0.0
-        while not stop.is_set():
-            wake.wait(interval)
-            wake.clear()
-            changed = False
-            for sample in reports.inbox.drain():
+        try:
+            while not stop.is_set():
+                wake.wait(self.config.mixing_interval_s)
+                wake.clear()
+                changed = self._take_reports(reports)
+                changed |= self._take_commands(commands, stop)
+                now = time.monotonic()
+                if changed or now - last_broadcast >= self.config.mixing_interval_s:
+                    message = self.core.mixing_state()
+                    self.save()
+                    self.bus.publish(self.keys.mixing, encode(message))
+                    last_broadcast = now
+                stats.maybe_publish(self.core.state.policy_version, self.core.state.global_samples,
+                                    {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})
+        finally:
+            self.save(force=True)
+
+    def _take_reports(self, reports: Subscription) -> bool:
+        changed = False
+        for sample in reports.inbox.drain():
+            try:
+                changed |= self.core.on_report(self._reports.decode(sample.payload, self.config.run_id))
+            except ProtocolError as error:
+                self.rejections.add(error)
+        return changed
+
+    def _take_commands(self, commands: Subscription, stop: threading.Event) -> bool:
+        changed = False
+        for sample in commands.inbox.drain():
+            try:
+                command = self._commands.decode(sample.payload, self.config.run_id)
+            except ProtocolError as error:
+                self.rejections.add(error)
+                continue
+            if command.command in ("pause", "resume"):
+                changed |= self.core.set_paused(command.command == "pause")
+            elif command.command == "stop":
+                stop.set()
+            elif command.command == "set_schedule":
                 try:
-                    changed |= self.core.on_report(report_decoder.decode(sample.payload, self.config.run_id))
-                except ProtocolError as error:
-                    self.rejections.add(error)
-            for sample in commands.inbox.drain():
-                try:
-                    command = command_decoder.decode(sample.payload, self.config.run_id)
-                except ProtocolError as error:
-                    self.rejections.add(error)
-                    continue
-                if command.command in ("pause", "resume"):
-                    changed |= self.core.set_paused(command.command == "pause")
-                elif command.command == "stop":
-                    stop.set()
-                elif command.command == "set_schedule":
-                    try:
-                        self.core.set_schedule(self.config.rescheduled(command.args))
-                    except ValueError as error:
-                        self.rejections.add(ProtocolError("schema", str(error)))
-            now = time.monotonic()
-            if changed or now - last_broadcast >= interval:
-                self.bus.publish(self.keys.mixing, encode(self.core.mixing_state()))
-                last_broadcast = now
-            stats.maybe_publish(self.core.state.policy_version, self.core.state.global_samples,
-                                {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})
+                    self.core.set_schedule(self.config.rescheduled(command.args))
+                except ValueError as error:
+                    self.rejections.add(ProtocolError("schema", str(error)))
+            self.save(force=True)  # an operator's pause or schedule is never lost to a restart
+        return changed

@@ -76,6 +76,12 @@ class RunConfig(_Frozen):
     sac: SACConfig = SACConfig()
     sac_iteration_updates: int = Field(1000, ge=1)  # SAC: updates per learner iteration (a weights broadcast)
     sac_max_ahead_steps: int = Field(1000, ge=0)  # SAC: actors pause this many env steps ahead of the updates
+    max_policy_lag: int | None = Field(None, ge=0)  # versions a sample's acting policy may be behind the
+    # learner's; older samples are dropped (reason policy_lag). None: 0 on-policy (a batch is of one
+    # version), no limit for SAC (the replay is off-policy by design). Above 0 only for PPO, PPO-LSTM
+    # (their ratio uses the acting log-probabilities) and SAC
+    replay_checkpoint_every: int = Field(0, ge=0)  # SAC: learner iterations between replay-buffer
+    # checkpoints (replay.pt, restored by --resume); 0: the replay is not saved and refills on resume
     bus: BusSettings = BusSettings()
     api: ApiSettings = ApiSettings()  # the status/control API (docs/api.md)
     mixing_interval_s: float = Field(0.5, gt=0)  # the scheduler's steady broadcast period
@@ -87,6 +93,9 @@ class RunConfig(_Frozen):
     def _check(self) -> RunConfig:
         if self.n_mix is not None and self.obs != "guided":
             raise ValueError("n_mix only applies with obs: guided")
+        if self.max_policy_lag and self.algo in ("trpo", "copos"):
+            raise ValueError(f"max_policy_lag must be 0 for {self.algo}: its trust region takes the current "
+                             "policy as the one that acted the batch")
         try:
             self.make_schedule()
         except ValueError as error:
@@ -102,6 +111,13 @@ class RunConfig(_Frozen):
         return self.algo == "sac"
 
     @property
+    def policy_lag_limit(self) -> int | None:
+        """The learner's `max_policy_lag`, with the algorithm's default where unset."""
+        if self.max_policy_lag is not None:
+            return self.max_policy_lag
+        return None if self.off_policy else 0
+
+    @property
     def recurrent(self) -> bool:
         return self.algo == "ppo-lstm"
 
@@ -113,6 +129,14 @@ class RunConfig(_Frozen):
     def make_schedule(self) -> Schedule:
         s = self.schedule
         return make_schedule(self.obs, self.steps, self.n_mix, s.kind, s.levels, s.rate, s.table)
+
+    def acting_p_partial(self, p_partial: float) -> float:
+        """The share of steps an actor acts on the partial view: the schedule's, except in relabel mode,
+        which acts on full views while the learner relabels the batch (the paper's Algorithm 1) and on
+        partial views once mixing is over, so the second half of a run is evaluated on partial views."""
+        if self.obs == "guided" and self.guided_mode == "relabel":
+            return 1.0 if p_partial >= 1.0 else 0.0
+        return p_partial
 
     def rescheduled(self, args: dict[str, Any]) -> Schedule:
         """The schedule a `set_schedule` command asks for: `schedule` linear (guided), full (p = 0) or

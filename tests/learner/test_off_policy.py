@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import msgspec
 import numpy as np
 import pytest
 import torch
@@ -16,13 +17,15 @@ from pogrl.proto import ProtocolError, TrajectoryChunk
 CONFIG = SACConfig(hidden=(16, 16), batch_size=8, buffer_size=4000, learning_starts=40)
 
 
-def make(target: int = 400, iteration_updates: int = 10, max_ahead: int = 30) -> tuple[ActorCore, OffPolicyLearner]:
+def make(target: int = 400, iteration_updates: int = 10, max_ahead: int = 30,
+         max_policy_lag: int | None = None) -> tuple[ActorCore, OffPolicyLearner]:
     actor = ActorCore(make_task("gym:Pendulum-v1"), ActorSettings("run", "a", num_envs=2, history_length=2,
                                                                   chunk_rows=8, seed=0))
     space = actor.action_space
     sac = SAC(actor.layout, CONFIG, space.low, space.high, seed=0)
     learner = OffPolicyLearner("run", "learner", actor.layout, sac, target, seed=0,
-                               iteration_updates=iteration_updates, max_ahead_steps=max_ahead)
+                               iteration_updates=iteration_updates, max_ahead_steps=max_ahead,
+                               max_policy_lag=max_policy_lag)
     return actor, learner
 
 
@@ -120,3 +123,42 @@ def test_sample_mode_redraws_views_with_the_given_p_partial() -> None:
         learner.ingest(chunk)
     batch = learner.algorithm.sample(learner.replay, np.random.default_rng(0), p_partial=1.0)
     assert bool(batch.partial.all())
+
+
+def test_chunks_over_max_policy_lag_are_dropped_and_the_lag_reported() -> None:
+    actor, learner = make(iteration_updates=10, max_ahead=10_000, max_policy_lag=1)
+    batch = chunks(actor, learner, 60)  # acted by version 0: 15 chunks
+    for chunk in batch[:10]:
+        learner.ingest(chunk)
+    while learner.counters.policy_version < 2:  # two iterations: the learner moves to version 2
+        for chunk in chunks(actor, learner, 10):
+            learner.ingest(msgspec.structs.replace(chunk, policy_version=learner.counters.policy_version))
+        while learner.has_work and learner.counters.policy_version < 2:
+            learner.work(0.0)
+    accepted = learner.counters.accepted_samples
+    learner.ingest(msgspec.structs.replace(batch[10], policy_version=1))  # lag 1: taken
+    with pytest.raises(ProtocolError) as error:
+        learner.ingest(batch[11])  # version 0, lag 2: over the limit
+    assert error.value.reason == "policy_lag"
+    assert learner.counters.dropped["policy_lag"] == 1
+    assert learner.counters.accepted_samples == accepted + batch[10].n_new
+    assert len(learner.replay) == learner.counters.accepted_samples  # the dropped chunk never entered the replay
+    assert learner.report().dropped == {"policy_lag": 1}
+    record = None
+    while record is None:
+        for chunk in chunks(actor, learner, 10):
+            learner.ingest(msgspec.structs.replace(chunk, policy_version=learner.counters.policy_version))
+        while record is None and learner.has_work:
+            record = learner.work(0.0)
+    assert record["policy_lag/max"] == 1
+    assert 0 < record["policy_lag/mean"] < 1  # most of the iteration's samples were of the current version
+    assert record["dropped/policy_lag"] == 1
+
+
+def test_without_a_limit_any_older_version_enters_the_replay() -> None:
+    actor, learner = make(max_ahead=10_000)
+    learner.counters.policy_version = 50
+    for chunk in chunks(actor, learner, 10):
+        learner.ingest(msgspec.structs.replace(chunk, policy_version=0))  # lag 50
+    assert learner.counters.dropped["policy_lag"] == 0
+    assert learner.lag.max == 50

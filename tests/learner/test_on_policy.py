@@ -98,10 +98,12 @@ def test_assemble_keeps_chunk_order_across_episodes(make_episode: Callable[..., 
 CONFIG = PPOConfig(batch_steps=8, minibatches=2, epochs=1, hidden=(8,))
 
 
-def _learner(target: int = 16, discount: float | None = None, config: PPOConfig = CONFIG) -> OnPolicyLearner:
+def _learner(target: int = 16, discount: float | None = None, config: PPOConfig = CONFIG,
+             max_policy_lag: int = 0) -> OnPolicyLearner:
     torch.manual_seed(0)
     algorithm = PPO(LAYOUT, config)
-    return OnPolicyLearner("run", "learner", LAYOUT, algorithm, target_samples=target, seed=0, discount=discount)
+    return OnPolicyLearner("run", "learner", LAYOUT, algorithm, target_samples=target, seed=0, discount=discount,
+                           max_policy_lag=max_policy_lag)
 
 
 def test_accepted_samples_are_the_new_rows(make_episode: Callable[..., Any]) -> None:
@@ -138,15 +140,62 @@ def test_same_seq_from_another_actor_is_not_a_duplicate(make_episode: Callable[.
     assert learner.counters.duplicates == 0
 
 
-def test_other_policy_version_is_stale(make_episode: Callable[..., Any]) -> None:
+def test_a_version_the_learner_never_published_is_over_the_lag(make_episode: Callable[..., Any]) -> None:
     learner = _learner(target=100)
     with pytest.raises(ProtocolError) as info:
         learner.ingest(make_episode(3, policy_version=1, rewards=[1, 1, 1]).chunks[0])
-    assert info.value.reason == "stale"
-    assert learner.counters.dropped["stale"] == 1
+    assert info.value.reason == "policy_lag"
+    assert learner.counters.dropped["policy_lag"] == 1
     assert learner.counters.accepted_samples == 0
     assert learner.episodes.completed == 1  # the episode happened, even if not trained on
-    assert learner.report().dropped == {"stale": 1}
+    assert learner.report().dropped == {"policy_lag": 1}
+
+
+def _advance(learner: OnPolicyLearner, make_episode: Callable[..., Any], versions: int, seq: int) -> int:
+    """Run `versions` updates on one fresh 8-row chunk each; the next free seq."""
+    for _ in range(versions):
+        v = learner.counters.policy_version
+        learner.ingest(make_episode(8, max_rows=8, seq=seq, episode_id=seq, policy_version=v).chunks[0])
+        learner.update()
+        seq += 1
+    return seq
+
+
+@pytest.mark.parametrize("max_lag", [0, 1, 2])
+def test_samples_over_max_policy_lag_are_dropped_and_the_rest_trained_with_their_lag(
+    make_episode: Callable[..., Any], max_lag: int
+) -> None:
+    learner = _learner(target=1000, max_policy_lag=max_lag)
+    seq = _advance(learner, make_episode, 3, seq=0)  # the learner is at version 3
+    accepted = [lag for lag in (3, 2, 1, 0) if lag <= max_lag]
+    for version in range(4):  # lags 3, 2, 1, 0: two rows each
+        chunk = make_episode(2, seq=seq, episode_id=seq, policy_version=version, seed=version).chunks[0]
+        seq += 1
+        if 3 - version in accepted:
+            learner.ingest(chunk)
+        else:
+            with pytest.raises(ProtocolError, match="policy_lag"):
+                learner.ingest(chunk)
+    assert learner.counters.dropped["policy_lag"] == 3 - max_lag
+    assert learner.report().dropped.get("policy_lag", 0) == 3 - max_lag
+    metrics = learner.update()
+    assert metrics["batch_samples"] == 2 * len(accepted)
+    assert metrics["policy_lag/max"] == max_lag
+    assert metrics["policy_lag/mean"] == pytest.approx(sum(accepted) / len(accepted))
+    assert metrics["dropped/policy_lag"] == 3 - max_lag
+    assert metrics["dropped/not_accepting"] == 0
+
+
+def test_lag_is_reported_per_iteration(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=1000, max_policy_lag=1)
+    learner.ingest(make_episode(8, max_rows=8).chunks[0])
+    first = learner.update()
+    assert (first["policy_lag/mean"], first["policy_lag/max"]) == (0, 0)
+    learner.ingest(make_episode(6, max_rows=6, seq=1, episode_id=1, policy_version=0).chunks[0])  # in flight
+    learner.ingest(make_episode(2, seq=2, episode_id=2, policy_version=1).chunks[0])
+    second = learner.update()
+    assert second["policy_lag/max"] == 1
+    assert second["policy_lag/mean"] == pytest.approx(6 / 8)  # sample-weighted: 6 rows of lag 1, 2 of lag 0
 
 
 def test_batch_full_update_and_done(make_episode: Callable[..., Any]) -> None:
@@ -159,9 +208,10 @@ def test_batch_full_update_and_done(make_episode: Callable[..., Any]) -> None:
     assert learner.batch_full  # 9 >= 8: whole chunks, so a batch may overshoot
     assert not learner.accepting
     assert not learner.done
-    with pytest.raises(ProtocolError) as info:  # full batch: a new chunk would be stale
+    with pytest.raises(ProtocolError) as info:  # full batch: a new chunk is not taken
         learner.ingest(make_episode(2, seed=3, seq=2, episode_id=2).chunks[0])
-    assert info.value.reason == "stale"
+    assert info.value.reason == "not_accepting"
+    assert learner.counters.dropped["not_accepting"] == 1
     assert learner.counters.accepted_samples == 9
 
     metrics = learner.update()
@@ -176,8 +226,9 @@ def test_batch_full_update_and_done(make_episode: Callable[..., Any]) -> None:
     assert learner.accepting
     assert not learner.batch_full
 
-    with pytest.raises(ProtocolError):  # the old version is stale now
+    with pytest.raises(ProtocolError) as info:  # the old version is over the lag now
         learner.ingest(make_episode(2, seed=4, seq=3, episode_id=3, policy_version=0).chunks[0])
+    assert info.value.reason == "policy_lag"
     learner.ingest(make_episode(8, seed=5, seq=4, episode_id=4, policy_version=1, max_rows=8).chunks[0])
     assert learner.counters.accepted_samples == 17
     assert not learner.accepting
@@ -248,3 +299,27 @@ def test_episode_return_counted_once_across_chunks(make_episode: Callable[..., A
     assert learner.episodes.mean_return() == pytest.approx(7.0)
     assert learner.episodes.mean_discounted_return() == pytest.approx(sum(0.5**t for t in range(7)))
     assert learner.reports_discounted
+
+
+# --- asymmetric critic ------------------------------------------------------------------------------
+
+
+def test_an_asymmetric_critic_values_the_full_view_while_the_policy_keeps_the_acted_one(
+        make_episode: Callable[..., Any]) -> None:
+    episode = make_episode(10, end="terminated", context=LENGTH, max_rows=4)
+    batch = assemble(episode.chunks, LAYOUT, "acted", value_fn, GAMMA, LAM, critic_view="full")
+    acted_obs, acted_flags = _view(episode, "acted")
+    np.testing.assert_array_equal(batch.inputs.numpy(), LAYOUT.build(acted_obs, acted_flags, episode.actions, 0)[:10])
+    full = LAYOUT.build(*_view(episode, "full"), episode.actions, 0)
+    assert batch.critic_inputs is not None
+    np.testing.assert_array_equal(batch.critic_inputs.numpy(), full[:10])
+    assert batch.value_inputs is batch.critic_inputs
+    values = value_fn(torch.from_numpy(full)).numpy().astype(np.float64)
+    np.testing.assert_allclose(batch.values.numpy(), values[:10], rtol=1e-6, atol=1e-6)
+    np.testing.assert_array_equal(batch.partial.numpy(), acted_flags[:10])  # the acted view's flags
+    half = batch.subset(torch.arange(5))
+    assert half.critic_inputs is not None
+    np.testing.assert_array_equal(half.critic_inputs.numpy(), full[:5])
+    symmetric = assemble(episode.chunks, LAYOUT, "acted", value_fn, GAMMA, LAM)
+    assert symmetric.critic_inputs is None
+    assert symmetric.value_inputs is symmetric.inputs

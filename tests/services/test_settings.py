@@ -30,6 +30,10 @@ from pogrl.services.settings import BusSettings, ConfigError, RunConfig, build_c
         ({"bus": {"conect": []}}, "bus.conect"),
         ({"bus": {"connect_timeout_s": 0}}, "bus.connect_timeout_s"),
         ({"obs": "full", "n_mix": 10}, "n_mix"),
+        ({"max_policy_lag": -1}, "max_policy_lag"),
+        ({"max_policy_lag": "two"}, "max_policy_lag"),
+        ({"replay_checkpoint_every": -1}, "replay_checkpoint_every"),
+        ({"algo": "trpo", "max_policy_lag": 1}, "max_policy_lag"),
     ],
 )
 def test_bad_config_names_the_field(data: dict[str, Any], field: str) -> None:
@@ -102,3 +106,17 @@ def test_config_is_frozen() -> None:
     config = build_config()
     with pytest.raises(ValueError, match="frozen"):
         config.steps = 3  # type: ignore[misc]
+
+
+def test_max_policy_lag_defaults_by_algorithm() -> None:
+    assert build_config({"algo": "ppo"}).policy_lag_limit == 0  # every batch of one version
+    assert build_config({"algo": "sac", "task": "gym:Pendulum-v1"}).policy_lag_limit is None  # no limit
+    assert build_config({"algo": "ppo", "max_policy_lag": 2}).policy_lag_limit == 2
+    assert build_config({"algo": "sac", "task": "gym:Pendulum-v1", "max_policy_lag": 3}).policy_lag_limit == 3
+
+
+def test_relabel_mode_acts_full_until_mixing_ends_then_partial() -> None:
+    relabel = build_config({"task": "cartpole", "mask": "1", "obs": "guided", "guided_mode": "relabel"})
+    assert [relabel.acting_p_partial(p) for p in (0.0, 0.4, 0.999, 1.0)] == [0.0, 0.0, 0.0, 1.0]
+    act = build_config({"task": "cartpole", "mask": "1", "obs": "guided"})
+    assert [act.acting_p_partial(p) for p in (0.0, 0.4, 1.0)] == [0.0, 0.4, 1.0]

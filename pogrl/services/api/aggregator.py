@@ -16,6 +16,7 @@ from pogrl.scheduler import make_schedule
 from pogrl.services.settings import RunConfig
 
 VIEWS = ("full", "mixed", "partial")
+LAG_STATS = ("mean", "max")
 Channel = Literal["mixing", "report", "stats", "metrics", "command", "other"]
 
 
@@ -124,6 +125,8 @@ class Snapshot:
     rejected: dict[str, int]
     dropped: dict[str, int]
     duplicates: int
+    policy_lag: dict[str, float | None]  # mean and max versions behind of the samples the learner last accepted
+    restarts: int  # actor restarts seen, all actors
     actors: list[ActorView]
     processes: dict[str, int]
     messages: dict[str, int]
@@ -147,6 +150,7 @@ class StatusAggregator:
         self.mixing: MixingState | None = None
         self.report: SampleReport | None = None
         self.by_view: dict[str, float | None] = dict.fromkeys(VIEWS)
+        self.sample_lag: dict[str, float | None] = dict.fromkeys(LAG_STATS)  # the last iteration's, from its record
         self.actors: dict[str, ActorRecord] = {}
         self.processes: dict[tuple[str, str], ProcessRecord] = {}
         self.records: deque[dict[str, Any]] = deque(maxlen=history)
@@ -272,6 +276,9 @@ class StatusAggregator:
         for view in VIEWS:
             if f"return_last40/{view}" in record:
                 self.by_view[view] = record[f"return_last40/{view}"]
+        for stat in LAG_STATS:
+            if f"policy_lag/{stat}" in record:
+                self.sample_lag[stat] = record[f"policy_lag/{stat}"]
         self.observer.learner_record(record)
 
     # -- output ----------------------------------------------------------------------------------
@@ -329,6 +336,8 @@ class StatusAggregator:
             rejected=dict(rejected),
             dropped=dict(report.dropped) if report else {},
             duplicates=report.duplicates if report else 0,
+            policy_lag=dict(self.sample_lag),
+            restarts=sum(a.restarts for a in actors),
             actors=actors, processes=dict(processes), messages=dict(self.messages),
             last_message=self.last_message, time=now,
         )

@@ -65,6 +65,12 @@ class _StatusCollector(Collector):
             dropped.add_metric([reason], count)
         yield dropped
         yield CounterMetricFamily("pogrl_duplicates", "Duplicate chunks the learner saw.", value=s.duplicates)
+        sample_lag = GaugeMetricFamily("pogrl_sample_policy_lag", "Versions behind of the samples the learner "
+                                       "accepted in its last iteration.", labels=["stat"])
+        for stat, value in sorted(s.policy_lag.items()):
+            if value is not None:
+                sample_lag.add_metric([stat], value)
+        yield sample_lag
         actors = GaugeMetricFamily("pogrl_actors", "Actors known to the API, by state.", labels=["state"])
         alive = sum(a.alive for a in s.actors)
         actors.add_metric(["alive"], alive)

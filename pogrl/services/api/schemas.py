@@ -90,6 +90,13 @@ class ReturnsByView(BaseModel):
     partial: float | None  # episodes acted entirely on the partial view
 
 
+class PolicyLag(BaseModel):
+    """Versions behind the learner's policy of the samples it accepted in its last iteration."""
+
+    mean: float | None  # sample-weighted; None before the first iteration
+    max: int | None
+
+
 class StatusResponse(BaseModel):
     run_id: str
     task: str
@@ -111,8 +118,10 @@ class StatusResponse(BaseModel):
     return_last40: float | None
     return_last40_by_view: ReturnsByView
     rejected: dict[str, int]
-    dropped: dict[str, int]
+    dropped: dict[str, int]  # chunks the learner did not train on, by reason (policy_lag, not_accepting, ...)
     duplicates: int
+    policy_lag: PolicyLag
+    restarts: int  # actor restarts seen, all actors (each actor's own count is in `actors`)
     actors: list[ActorResponse]
     processes: dict[str, int]  # processes publishing Stats, by role
     last_message: float | None

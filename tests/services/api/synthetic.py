@@ -52,7 +52,7 @@ class SyntheticRun:
         self.bus.publish(self.keys.report, encode(SampleReport(
             v=PROTOCOL_MAJOR, run_id=self.run_id, learner_id="learner", accepted_samples=samples, iteration=i,
             policy_version=i, accepting=not done, done=done, episodes=4 * i, return_last40=ret,
-            dropped={"stale": i // 3}, duplicates=i // 10)))
+            dropped={"policy_lag": i // 3}, duplicates=i // 10)))
         for k in range(self.actors):
             self.bus.publish(self.keys.stats("actor", f"actor-{k}"), encode(Stats(
                 v=PROTOCOL_MAJOR, run_id=self.run_id, role="actor", process_id=f"actor-{k}", host="node-a",
@@ -64,6 +64,7 @@ class SyntheticRun:
             "return_last40/mixed": ret * 0.9 if 0.05 < p < 0.95 else None,
             "return_last40/partial": ret * 0.8 if p > 0.1 else None,
             "mix/p_partial": p, "time/update_s": 0.02, "time/broadcast_s": 0.004,
+            "policy_lag/mean": 0.25 * (i % 3), "policy_lag/max": float(i % 3), "dropped/policy_lag": i // 3,
         }
         self.bus.publish(self.keys.learner_metrics, msgspec.msgpack.encode(LearnerMetrics(
             v=PROTOCOL_MAJOR, run_id=self.run_id, learner_id="learner", iteration=i, time=now, record=record)))

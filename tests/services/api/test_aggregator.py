@@ -41,7 +41,8 @@ def test_a_run_of_messages_makes_the_status(config: RunConfig) -> None:
     assert s.return_last40 > 20
     assert s.return_last40_by_view["full"] is not None
     assert s.return_last40_by_view["partial"] is not None
-    assert s.dropped == {"stale": 1}
+    assert s.dropped == {"policy_lag": 1}
+    assert s.policy_lag == {"mean": 0.5, "max": 2.0}  # the last (5th) iteration's record
     assert s.rejected == {"stale_weights": 0 + 1 + 2}
     assert [a.id for a in s.actors] == ["actor-0", "actor-1", "actor-2"]
     assert all(a.alive and a.host == "node-a" and a.restarts == 0 for a in s.actors)
@@ -84,6 +85,7 @@ def test_restarts_and_liveliness_without_tokens(config: RunConfig) -> None:
     aggregator.on_sample(keys.stats("actor", "actor-0"), stats(11, 5), now=103.0)  # a new process: a restart
     actor = aggregator.snapshot(now=104.0).actors[0]
     assert (actor.pid, actor.restarts, actor.alive) == (11, 1, True)
+    assert aggregator.snapshot(now=104.0).restarts == 1
     assert not aggregator.snapshot(now=109.0).actors[0].alive  # no token, no Stats for longer than the timeout
 
 

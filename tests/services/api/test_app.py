@@ -51,8 +51,11 @@ def test_status_has_every_field(fed: tuple[TestClient, ApiContext, list[tuple[st
     body = client.get("/api/v1/status").json()
     for name in ("run_id", "task", "algo", "obs", "phase", "global_samples", "target_samples", "iteration",
                  "policy_version", "p_partial", "env_steps_per_s", "updates_per_s", "return_last40",
-                 "return_last40_by_view", "rejected", "dropped", "duplicates", "actors"):
+                 "return_last40_by_view", "rejected", "dropped", "duplicates", "policy_lag", "restarts", "actors"):
         assert name in body, name
+    assert body["policy_lag"] == {"mean": 0.0, "max": 0}  # iteration 6: 6 % 3 == 0
+    assert body["dropped"] == {"policy_lag": 2}
+    assert body["restarts"] == 0
     assert body["global_samples"] == 6 * 256
     assert body["iteration"] == 6
     assert body["phase"] == "training"
@@ -158,7 +161,8 @@ def test_prometheus_exposition(fed: tuple[TestClient, ApiContext, list[tuple[str
     assert ("pogrl_return_last40", (("view", "full"),)) in samples
     assert ("pogrl_return_last40", (("view", "all"),)) in samples
     assert samples[("pogrl_rejected_total", (("reason", "stale_weights"),))] == 3
-    assert samples[("pogrl_dropped_total", (("reason", "stale"),))] == 2
+    assert samples[("pogrl_dropped_total", (("reason", "policy_lag"),))] == 2
+    assert samples[("pogrl_sample_policy_lag", (("stat", "max"),))] == 0
     assert samples[("pogrl_actors", (("state", "alive"),))] == 3
     assert samples[("pogrl_message_size_bytes_count", (("channel", "stats"),))] == 18
     assert samples[("pogrl_policy_lag_count", ())] == 18

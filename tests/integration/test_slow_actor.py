@@ -1,0 +1,124 @@
+"""One actor ten times slower than the others (`pogrl actor --slowdown 10`, real processes over real
+Zenoh): SAC keeps its update-to-data ratio, on-policy learners accept nothing over `max_policy_lag`."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pogrl.proto import Decoder, Keys, TrajectoryChunk
+from pogrl.services.bus import Subscription
+from pogrl.services.settings import BusSettings
+from pogrl.services.zenoh_bus import connect_when_ready
+from tests.integration.processes import alive, pogrl_command, wait_for
+from tests.integration.test_hostile_input import free_port
+
+ACTORS, ENVS, CHUNK_ROWS = 3, 2, 16
+SLOW = "actor-2"
+LATENCY_STEPS = 100  # steps an environment may take while "stop" travels learner -> scheduler -> actor
+SAC: dict[str, Any] = {
+    "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "steps": 1000, "sac_iteration_updates": 200,
+    "sac_max_ahead_steps": 100, "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": 200}}
+PPO: dict[str, Any] = {
+    "task": "cartpole", "algo": "ppo", "obs": "full", "steps": 2048, "max_policy_lag": 1,
+    "ppo": {"batch_steps": 512, "minibatches": 4, "epochs": 1}}
+
+
+class ChunkLog:
+    """What every actor published, as the test sees it on the bus."""
+
+    def __init__(self, subscription: Subscription, run_id: str) -> None:
+        self.subscription, self.run_id = subscription, run_id
+        self.samples: Counter[str] = Counter()
+        self.versions: dict[str, set[int]] = defaultdict(set)
+
+    def drain(self) -> None:
+        for sample in self.subscription.inbox.drain():
+            chunk = Decoder(TrajectoryChunk).decode(sample.payload, self.run_id)
+            self.samples[chunk.actor_id] += chunk.n_new
+            self.versions[chunk.actor_id].add(chunk.policy_version)
+
+
+def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, Any],
+                                                                             ChunkLog]:
+    run_id = f"slow-{settings['algo']}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    config = tmp_path / "run.yaml"
+    config.write_text(yaml.safe_dump({"run_id": run_id, "actors": ACTORS, "envs_per_actor": ENVS,
+                                      "chunk_rows": CHUNK_ROWS, "mixing_interval_s": 0.2, **settings}))
+    run_dir = tmp_path / "run"
+    common = ["--config", str(config), "--connect", endpoint]
+    procs = [subprocess.Popen(pogrl_command("router", "--listen", endpoint), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]
+    bus = connect_when_ready(BusSettings(mode="client", connect=[endpoint]), lambda: procs[0].poll() is None)
+    log = ChunkLog(bus.subscribe(Keys(run_id).all_chunks), run_id)
+    try:
+        roles = [["scheduler"], ["learner", "--run-dir", str(run_dir)]]
+        roles += [["actor", "--index", str(i), *(["--slowdown", "10"] if f"actor-{i}" == SLOW else [])]
+                  for i in range(ACTORS)]
+        for args in roles:
+            procs.append(subprocess.Popen(pogrl_command(*args, *common), stdout=subprocess.DEVNULL,
+                                          stderr=subprocess.DEVNULL))
+        summary = run_dir / "summary.json"
+
+        def finished() -> bool:
+            log.drain()
+            return summary.exists()
+
+        started = time.monotonic()
+        wait_for(lambda: finished() or bool(log.samples), 120, "a first chunk")
+        first_chunk = time.monotonic()
+        wait_for(finished, 120, "the run to finish")
+        print(f"timing: first chunk after {first_chunk - started:.1f} s, run done {time.monotonic() - first_chunk:.1f} "
+              "s later")
+        assert all(p.poll() is None or p.returncode == 0 for p in procs)
+        records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+        print(f"injected: {SLOW} with --slowdown 10; observed samples per actor {dict(sorted(log.samples.items()))}")
+        return records, json.loads(summary.read_text()), log
+    finally:
+        bus.close()
+        for proc in reversed(procs):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+        for proc in procs:
+            proc.wait(timeout=30)
+        wait_for(lambda: alive([p.pid for p in procs]) == [], 30, "every process to exit")
+
+
+def assert_much_slower(log: ChunkLog) -> None:
+    fast = [n for actor, n in log.samples.items() if actor != SLOW]
+    assert len(fast) == ACTORS - 1
+    assert 0 < log.samples[SLOW] * 4 < min(fast)  # about a tenth of a fast actor's share (pauses hit all alike)
+
+
+def test_sac_keeps_its_update_to_data_ratio_with_a_slow_actor(tmp_path: Path) -> None:
+    records, summary, log = run_with_a_slow_actor(tmp_path, SAC)
+    starts, max_ahead = SAC["sac"]["learning_starts"], SAC["sac_max_ahead_steps"]
+    in_flight = ACTORS * ENVS * (CHUNK_ROWS + LATENCY_STEPS)  # stepped before the actors heard "stop"
+    ahead = [r["global_samples"] - starts - r["updates"] for r in records]  # updates_per_step 1
+    print(f"observed: env steps ahead of the updates at each iteration {ahead} (bound {max_ahead} + {in_flight} "
+          f"in flight); final {summary['global_samples']} samples, {records[-1]['updates']} updates")
+    assert_much_slower(log)
+    assert all(0 <= a <= max_ahead + in_flight for a in ahead)  # never ahead of the data; behind by a bound
+    assert records[-1]["updates"] == math.floor(summary["global_samples"] - starts)  # exactly 1 per step in all
+    assert summary["global_samples"] == sum(log.samples.values())  # every sample sent was accepted, once
+
+
+def test_on_policy_accepts_nothing_over_max_policy_lag_with_a_slow_actor(tmp_path: Path) -> None:
+    records, summary, log = run_with_a_slow_actor(tmp_path, PPO)
+    lags = [(r["policy_lag/mean"], r["policy_lag/max"]) for r in records]
+    print(f"observed: policy lag (mean, max) per iteration {lags}; dropped {summary['dropped']}; versions acted "
+          f"by {SLOW}: {sorted(log.versions[SLOW])}")
+    assert_much_slower(log)
+    assert all(r["policy_lag/max"] <= PPO["max_policy_lag"] for r in records)
+    assert sum(r["batch_samples"] for r in records) == summary["global_samples"]  # accepted means trained
+    assert summary["global_samples"] <= sum(log.samples.values())  # the rest was dropped, and counted
+    assert summary["iterations"] == summary["policy_version"] == len(records)
