@@ -18,6 +18,7 @@ from pogrl.learner.trpo import TRPOConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 from pogrl.services.api.settings import ApiSettings
 from pogrl.services.bus_security import BusSecurity
+from pogrl.services.presets import with_task_presets
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
 
@@ -172,6 +173,7 @@ def build_config(base: dict[str, Any] | None = None, **overrides: Any) -> RunCon
     """A RunConfig from a dict (e.g. a YAML file) with CLI overrides on top (None means unset)."""
     data = dict(base or {})
     data.update({k: v for k, v in overrides.items() if v is not None})
+    data = with_task_presets(data)
     try:
         return RunConfig.model_validate(data)
     except ValidationError as error:

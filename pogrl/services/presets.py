@@ -1,0 +1,41 @@
+"""Per-task algorithm settings from the paper and the lab's scripts, filled in where a run config is silent.
+
+As the paper's supplementary table, COPOS and TRPO take batches of 2000 steps on the MuJoCo tasks
+(5000 elsewhere, their default). On RockSample the lab's COPOS script uses a KL bound and an
+entropy bound of 0.005 (the paper's table: 0.01), which keeps the policy exploring long enough to
+find rock sampling (docs/results/README.md). A field the user sets always wins; the resolved
+values are written to the run's config.yaml.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pogrl.actor.tasks.mujoco import MASKED_MUJOCO
+
+Preset = dict[str, dict[str, Any]]  # run-config section -> fields
+
+_MUJOCO_BATCH: Preset = {"copos": {"batch_steps": 2000}, "trpo": {"batch_steps": 2000}}
+_ROCKSAMPLE_COPOS: Preset = {"copos": {"kl": 0.005, "entropy_bound_discrete": 0.005}}
+
+TASK_PRESETS: dict[str, Preset] = {
+    **{task_id: _MUJOCO_BATCH for task_id in MASKED_MUJOCO},
+    "rocksample-4-4": _ROCKSAMPLE_COPOS,
+    "rocksample-5-7": _ROCKSAMPLE_COPOS,
+}
+
+
+def with_task_presets(data: dict[str, Any]) -> dict[str, Any]:
+    """`data` with the preset fields of its task added under each section it does not set itself.
+
+    A section given as an object rather than a mapping is left alone.
+    """
+    preset = TASK_PRESETS.get(str(data.get("task", "")), {})
+    merged = dict(data)
+    for section, fields in preset.items():
+        given = merged.get(section)
+        if given is None:
+            merged[section] = dict(fields)
+        elif isinstance(given, dict):
+            merged[section] = {**fields, **given}
+    return merged
