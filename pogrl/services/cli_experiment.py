@@ -62,12 +62,18 @@ def report(
     directory: Annotated[Path, typer.Argument(help="An experiment directory (pogrl experiment --out).")],
     out: Annotated[Path | None, typer.Option(help="Where tables and figures go (default: DIR/report).")] = None,
     figures: Annotated[bool, typer.Option(help="Draw learning-curve and sensitivity figures.")] = True,
+    publish_to: Annotated[Path | None, typer.Option(
+        "--publish", help="Also copy configs, summaries and thinned curves here (small enough to commit), "
+                          "and write the report into it.")] = None,
 ) -> None:
     """Tables (Markdown, CSV) with mean ± s.e. over seeds beside the paper's numbers, and learning curves."""
     from pogrl.services.report import ReportError, write_report
+    from pogrl.services.report.publish import publish
 
     try:
-        written = write_report(directory, out or directory / "report", figures=figures)
+        written = publish(directory, publish_to) if publish_to else []
+        source = publish_to or directory
+        written += write_report(source, out or source / "report", figures=figures)
     except ReportError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error

@@ -1,0 +1,59 @@
+"""Copy an experiment's results into a directory small enough to commit, that `pogrl report` still reads.
+
+Per finished run: its resolved config.yaml, its summary.json and a thinned metrics.jsonl (every
+`every`-th learner iteration plus the last, only the curve's fields); cells.json of the grid.
+Checkpoints, policies and logs stay behind.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from pogrl.learner.artifacts import METRICS_FILE, SUMMARY_FILE
+from pogrl.services.experiment.grid import CELLS_FILE
+from pogrl.services.report.collect import load_experiment
+
+CURVE_FIELDS = ("iteration", "global_samples", "mix/p_partial", "return_last40", "discounted_return_last40",
+                "policy/entropy", "policy/kl")
+
+
+def thin_metrics(lines: list[str], every: int) -> list[str]:
+    """Every `every`-th parseable record and the last one, keeping only CURVE_FIELDS."""
+    records = []
+    for line in lines:
+        try:
+            record = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(record, dict):
+            records.append(record)
+    kept = [r for i, r in enumerate(records) if i % every == 0 or i == len(records) - 1]
+    return [json.dumps({k: r[k] for k in CURVE_FIELDS if k in r}) for r in kept]
+
+
+def publish(directory: Path, dest: Path, every: int = 10) -> list[Path]:
+    """Finished runs of `directory` into `dest` (same layout); returns the files written."""
+    if every < 1:
+        raise ValueError(f"every must be at least 1, got {every}")
+    experiment = load_experiment(directory)
+    written: list[Path] = []
+    if (directory / CELLS_FILE).is_file():
+        dest.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(directory / CELLS_FILE, dest / CELLS_FILE)
+        written.append(dest / CELLS_FILE)
+    for group in experiment.groups:
+        for run in group.finished:
+            target = dest / run.path.relative_to(directory)
+            target.mkdir(parents=True, exist_ok=True)
+            for name in ("config.yaml", SUMMARY_FILE):
+                if (run.path / name).is_file():
+                    shutil.copyfile(run.path / name, target / name)
+                    written.append(target / name)
+            metrics = run.path / METRICS_FILE
+            if metrics.is_file():
+                thinned = thin_metrics(metrics.read_text().splitlines(), every)
+                (target / METRICS_FILE).write_text("".join(line + "\n" for line in thinned))
+                written.append(target / METRICS_FILE)
+    return written

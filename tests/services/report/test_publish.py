@@ -1,0 +1,35 @@
+"""Publishing copies what a report needs, thinned, and the copy reports the same table."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from pogrl.services.experiment import CELLS_FILE
+from pogrl.services.report import load_experiment, rows
+from pogrl.services.report.publish import CURVE_FIELDS, publish, thin_metrics
+from tests.services.report.test_report import experiment  # noqa: F401  (the fixture)
+
+
+def test_thinning_keeps_every_kth_record_and_the_last_with_curve_fields_only() -> None:
+    lines = [json.dumps({"iteration": i, "global_samples": 10 * i, "loss/value": 1.0}) for i in range(1, 26)]
+    kept = [json.loads(line) for line in thin_metrics([*lines, "not json"], 10)]
+    assert [r["iteration"] for r in kept] == [1, 11, 21, 25]
+    assert all(set(r) <= set(CURVE_FIELDS) for r in kept)
+
+
+def test_a_published_copy_reports_the_same_table(experiment: Path, tmp_path: Path) -> None:  # noqa: F811
+    dest = tmp_path / "published"
+    (experiment / "hopper" / "copos-guided" / "seed-0" / "policy.pt").write_bytes(b"weights")
+    written = publish(experiment, dest, every=2)
+    assert dest / CELLS_FILE in written
+    assert not list(dest.rglob("policy.pt"))
+    original, copy = rows(load_experiment(experiment)), rows(load_experiment(dest))
+    def table(table_rows: list) -> list:  # type: ignore[type-arg]
+        return [(r.group.task, r.group.method, r.stat) for r in table_rows]
+
+    assert table(copy) == table(original)
+    with pytest.raises(ValueError, match="every"):
+        publish(experiment, dest, every=0)
