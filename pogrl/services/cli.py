@@ -12,6 +12,8 @@ import typer
 from pogrl.services.cli_api import register
 from pogrl.services.cli_cluster import register as register_cluster
 from pogrl.services.cli_experiment import register as register_experiment
+from pogrl.services.cli_policy import register as register_policy
+from pogrl.services.cli_robot import register as register_robot
 from pogrl.services.role import bus_settings_for, serve_role
 from pogrl.services.settings import ConfigError, RunConfig, load_config
 from pogrl.services.worker import install_stop_signals, watch_parent
@@ -20,6 +22,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help="PO-GRL: RL w
 register(app)
 register_cluster(app)
 register_experiment(app)
+register_policy(app)
+register_robot(app)
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]

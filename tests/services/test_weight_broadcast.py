@@ -74,4 +74,4 @@ def test_every_live_actor_acts_with_the_new_version(algo: str, delivery: str) ->
         learner.close()
     for actor, seen in versions.items():
         assert seen == sorted(seen), actor  # once on a new version, an actor never acts with an older one
-    assert all(a.policy is not None and a.policy.version == 2 for a in actors)
+    assert all(a.link.policy is not None and a.link.policy.version == 2 for a in actors)

@@ -17,3 +17,5 @@ class Task:
     make_observation_model: Callable[[], ObservationModel]  # one per environment instance
     discount: float | None = None  # the task's own discount for reporting (None: undiscounted)
     baselines: tuple[tuple[str, float], ...] = ()  # named reference returns, e.g. ("exit-only", 8.57)
+    success_key: str | None = None  # an info key that is true at the step an episode succeeds (None: no success)
+    observation_names: tuple[str, ...] = ()  # one name per full-observation entry, when the task names them

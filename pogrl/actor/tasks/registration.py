@@ -28,6 +28,7 @@ ENVIRONMENTS: dict[str, str] = {
     f"{NAMESPACE}/Reacher-POMDP-v0": "reacher",
     f"{NAMESPACE}/Swimmer-POMDP-v0": "swimmer",
     f"{NAMESPACE}/Walker2d-POMDP-v0": "walker2d",
+    f"{NAMESPACE}/BallInCup-v0": "ball-in-cup",
 }
 
 

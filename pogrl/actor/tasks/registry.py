@@ -10,6 +10,7 @@ from typing import Any
 import gymnasium as gym
 
 from pogrl.actor.observation import Compose, Mask, ObservationModel, ObservationSpec, parse_dims, parse_observation_spec
+from pogrl.actor.tasks.ball_in_cup.task import BallInCupOptions, ball_in_cup_task
 from pogrl.actor.tasks.base import Task
 from pogrl.actor.tasks.lunar import LunarPOMDPOptions, NoisyLunarOptions, lunar_pomdp_task, noisy_lunar_task
 from pogrl.actor.tasks.mujoco import MASKED_MUJOCO, MujocoOptions, PendulumOptions, mujoco_task
@@ -33,6 +34,7 @@ _TASKS: dict[str, _Entry] = {
     "rocksample": _Entry(RockSampleOptions, rocksample_task),
     "lunarlander-pomdp": _Entry(LunarPOMDPOptions, lunar_pomdp_task),
     "noisy-lunarlander": _Entry(NoisyLunarOptions, noisy_lunar_task),
+    "ball-in-cup": _Entry(BallInCupOptions, ball_in_cup_task),
     **{
         name: _Entry(PendulumOptions if name == "inverted-double-pendulum" else MujocoOptions, mujoco_task)
         for name in MASKED_MUJOCO

@@ -15,8 +15,9 @@ def test_every_task_is_registered_and_registration_is_idempotent() -> None:
         "pogrl/Noisy-LunarLander-v0",
         "pogrl/Hopper-POMDP-v0",
         "pogrl/InvertedDoublePendulum-POMDP-v0",
+        "pogrl/BallInCup-v0",
     } <= set(ENVIRONMENTS)
-    assert len(ENVIRONMENTS) == 11
+    assert len(ENVIRONMENTS) == 12
 
 
 @pytest.mark.parametrize("env_id", sorted(ENVIRONMENTS))

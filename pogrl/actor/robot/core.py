@@ -1,0 +1,97 @@
+"""The robot actor core: one driver, one history, one adder; an episode at a time, a step per call."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pogrl.actor.adder import EpisodeAdder
+from pogrl.actor.history import HistoryLayout, HistoryWindow
+from pogrl.actor.policy import AnyActingPolicy
+from pogrl.actor.robot.driver import RobotDriver, RobotStep
+from pogrl.proto import TrajectoryChunk
+
+
+class RobotActorCore:
+    """Like `ActorCore` for one environment, but the environment is a robot: resets are explicit (a real
+    robot takes time to reset, outside the control loop) and the full view may be missing.
+
+    Where the robot measures no full observation, every step is acted on the partial view and the
+    chunk's full view repeats the partial one (the learner then trains on what the robot saw).
+    """
+
+    def __init__(self, driver: RobotDriver, layout: HistoryLayout, run_id: str, actor_id: str, chunk_rows: int,
+                 seed: int, id_base: int = 0) -> None:
+        if layout.obs_dim != driver.observation_dim:
+            raise ValueError(f"the robot observes {driver.observation_dim} entries, "
+                             f"the policy expects {layout.obs_dim}")
+        self.driver, self.layout = driver, layout
+        self.rng = np.random.default_rng([seed, 2])
+        self.history = HistoryWindow(layout, 1)
+        self.adder = EpisodeAdder(run_id, actor_id, 0, layout.length, chunk_rows)
+        self.env_steps = 0
+        self.episodes_done = 0
+        self.needs_reset = True
+        self._seed = seed
+        self._seq = id_base
+        self._episode = id_base
+        self._version = 0
+        self._acted = False
+
+    def _views(self, step: RobotStep, p_partial: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        partial = np.asarray(step.partial, dtype=np.float32)
+        if step.full is None:
+            return partial, partial, True
+        return np.asarray(step.full, dtype=np.float32), partial, bool(self.rng.random() < p_partial)
+
+    def _push(self, full: np.ndarray, partial: np.ndarray, prev: np.ndarray, start: bool) -> None:
+        obs = partial if self._acted else full
+        self.history.push(obs[None], np.array([self._acted]), prev, np.array([start]))
+
+    def begin_episode(self, p_partial: float) -> None:
+        """Reset the robot and start an episode (its first view drawn with `p_partial`)."""
+        step = self.driver.reset(seed=self._seed * 100_000 + self._episode)
+        full, partial, self._acted = self._views(step, p_partial)
+        self.adder.start(self._episode, full, partial, self._acted)
+        self._episode += 1
+        self._push(full, partial, np.zeros((1, self.layout.action_dim), np.float32), True)
+        self.needs_reset = False
+
+    def _next_seq(self) -> int:
+        self._seq += 1
+        return self._seq - 1
+
+    def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
+        """One control step; the chunks that became complete. Call `begin_episode` first when `needs_reset`."""
+        if self.needs_reset:
+            raise RuntimeError("the episode ended: begin_episode() first")
+        chunks = self.flush(self._version) if policy.version != self._version else []
+        self._version = policy.version
+        if policy.state_rows(1) is not None and self.adder.pending == 0:
+            self.adder.policy_state = policy.state_rows(1)[0]  # type: ignore[index]
+        actions, log_probs = policy.act(self.history.inputs())
+        result = self.driver.step(actions[0])
+        full, partial, acted = self._views(result, p_partial)
+        chunk = self.adder.add(actions[0], float(log_probs[0]), result.reward, result.terminated, result.truncated,
+                               full, partial, acted, policy.version, self._seq)
+        if chunk is not None:
+            self._next_seq()
+            chunks.append(chunk)
+        self.env_steps += 1
+        self._acted = acted
+        if result.done:
+            self.episodes_done += 1
+            self.needs_reset = True
+        else:
+            self._push(full, partial, self.layout.encode_actions(np.asarray(actions)), False)
+        policy.reset(np.array([result.done]))
+        return chunks
+
+    def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:
+        chunk = self.adder.flush(self._version if policy_version is None else policy_version, self._seq)
+        if chunk is None:
+            return []
+        self._next_seq()
+        return [chunk]
+
+    def close(self) -> None:
+        self.driver.close()

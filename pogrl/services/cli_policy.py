@@ -1,0 +1,122 @@
+"""`pogrl export` and `pogrl eval`: the trained policy out of a run directory, and its test-time score."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Literal
+
+import gymnasium as gym
+import numpy as np
+import typer
+
+from pogrl.services.settings import ConfigError, RunConfig, load_config
+
+RunDirOpt = Annotated[Path, typer.Option("--run-dir", help="A run directory (config.yaml and policy.pt).")]
+
+
+def register(app: typer.Typer) -> None:
+    """Add the `export` and `eval` commands to `app`."""
+    app.command("export")(export)
+    app.command("eval")(evaluate)
+
+
+def run_config(run_dir: Path) -> RunConfig:
+    from pogrl.services.launcher import CONFIG_FILE
+
+    try:
+        return load_config(run_dir / CONFIG_FILE)
+    except (ConfigError, OSError) as error:
+        typer.echo(f"{run_dir}: {error}", err=True)
+        raise typer.Exit(2) from error
+
+
+def export(
+    run_dir: RunDirOpt,
+    format_name: Annotated[str, typer.Option("--format", help="onnx or torchscript.")] = "onnx",
+    out: Annotated[Path | None, typer.Option(help="Model file (default: RUN_DIR/policy.onnx or policy.ts.pt).")]
+    = None,
+) -> None:
+    """Write the partial-view policy (deterministic actions) and a JSON sidecar describing its history input."""
+    from pogrl.learner.export import ExportError, ExportInfo, bounds, export_policy
+    from pogrl.learner.saved_policy import load_policy
+
+    if format_name not in ("onnx", "torchscript"):
+        typer.echo(f"--format must be onnx or torchscript, got {format_name!r}", err=True)
+        raise typer.Exit(2)
+    fmt: Literal["onnx", "torchscript"] = "onnx" if format_name == "onnx" else "torchscript"
+    config = run_config(run_dir)
+    task = config.make_task()
+    env = task.make_env()
+    space = env.action_space
+    env.close()
+    low, high = (space.low, space.high) if isinstance(space, gym.spaces.Box) else (None, None)
+    info = ExportInfo(task=config.task, run_id=config.run_id, observation_names=task.observation_names,
+                      action_low=None if low is None else bounds(np.asarray(low).ravel().tolist()),
+                      action_high=None if high is None else bounds(np.asarray(high).ravel().tolist()))
+    try:
+        saved = load_policy(run_dir)
+        target = out or run_dir / ("policy.onnx" if fmt == "onnx" else "policy.ts.pt")
+        written = export_policy(saved, fmt, target, info)
+    except ExportError as error:
+        typer.echo(f"export failed: {error}", err=True)
+        raise typer.Exit(1) from error
+    except ValueError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(2) from error
+    typer.echo(json.dumps({"model": str(written.model), "sidecar": str(written.sidecar)}))
+
+
+def evaluate(
+    run_dir: RunDirOpt,
+    episodes: Annotated[int, typer.Option(min=1, help="Whole episodes to play.")] = 40,
+    obs: Annotated[str, typer.Option(help="The view the policy acts on: partial or full.")] = "partial",
+    stochastic: Annotated[bool, typer.Option(help="Sample actions instead of the deterministic argmax / mean.")]
+    = False,
+    seed: Annotated[int, typer.Option(help="Episode k is reset with seed + k.")] = 10_000,
+    robot: Annotated[Path | None, typer.Option(help="Evaluate on the robot side: a robot config (YAML).")] = None,
+    returns: Annotated[bool, typer.Option(help="Also print every episode's return.")] = False,
+) -> None:
+    """Test-time evaluation on this machine (no bus): JSON with the mean return, its standard error,
+    the success rate where the task defines success and the discounted mean where it has a discount."""
+    from pogrl.actor.core import task_layout
+    from pogrl.actor.evaluation import EvalSettings
+    from pogrl.actor.evaluation import evaluate as run_evaluation
+    from pogrl.actor.greedy_policy import eval_policy
+    from pogrl.actor.robot.config import load_robot_config
+    from pogrl.actor.robot.driver import RobotDriver
+    from pogrl.actor.robot.sim import robot_driver, sim_robot_spec
+    from pogrl.actor.robot.task_driver import TaskDriver
+    from pogrl.learner.saved_policy import load_policy
+
+    if obs not in ("partial", "full"):
+        typer.echo(f"--obs must be partial or full, got {obs!r}", err=True)
+        raise typer.Exit(2)
+    config = run_config(run_dir)
+    try:
+        saved = load_policy(run_dir)
+        robot_config = load_robot_config(robot) if robot else None
+        task = config.make_task()
+        if task_layout(task, saved.layout.length) != saved.layout:
+            raise ValueError(f"the run's task no longer matches its policy's input layout {saved.layout}")
+        driver: RobotDriver
+        if robot_config is None:
+            driver = TaskDriver(task)
+        else:
+            spec = sim_robot_spec(config.task, config.mask, config.observation, config.task_options, robot_config)
+            driver = robot_driver(spec, robot_config.separate_process)
+    except ValueError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(2) from error
+    try:
+        settings = EvalSettings(episodes=episodes, view="partial" if obs == "partial" else "full", seed=seed)
+        result = run_evaluation(driver, eval_policy(saved, stochastic, seed), saved.layout, settings,
+                                discount=task.discount, has_success=task.success_key is not None)
+    except ValueError as error:
+        typer.echo(str(error), err=True)
+        raise typer.Exit(2) from error
+    finally:
+        driver.close()
+    report = {"run_dir": str(run_dir), "task": config.task, "policy_version": saved.version,
+              "stochastic": stochastic, "robot": str(robot) if robot else None, **result.as_dict(returns)}
+    typer.echo(json.dumps(report, indent=2))

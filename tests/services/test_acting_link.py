@@ -1,0 +1,51 @@
+"""The acting link: weights, mixing and commands in; bad messages counted; acting gated on the run's state."""
+
+from __future__ import annotations
+
+import threading
+
+from pogrl.actor.core import task_layout
+from pogrl.learner.networks import tensors_from_module
+from pogrl.learner.trust_region.networks import PolicyAndValue
+from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, MixingState, PolicyWeights, encode
+from pogrl.services.acting_link import ActingLink
+from pogrl.services.bus import MemoryBus, MemoryHub
+from pogrl.services.settings import build_config
+
+
+def _mixing(run_id: str, version: int, **fields: object) -> bytes:
+    values: dict[str, object] = {"seq": version, "global_samples": 0, "target_samples": 100, "iteration": version,
+                                 "policy_version": version, "p_partial": 0.5, "phase": "training", "paused": False,
+                                 "accepting": True, **fields}
+    return encode(MixingState(v=PROTOCOL_MAJOR, run_id=run_id, **values))  # type: ignore[arg-type]
+
+
+def test_the_link_acts_only_with_current_weights_and_a_live_learner_and_scheduler() -> None:
+    config = build_config({"task": "cartpole", "mask": "1", "obs": "guided", "guided_mode": "relabel"})
+    hub, wake, stop = MemoryHub(), threading.Event(), threading.Event()
+    link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
+    keys = Keys(config.run_id)
+    link.open(wake)
+    model = PolicyAndValue(task_layout(config.make_task(), config.policy_history_length), (4,), "tanh")
+    weights = PolicyWeights(v=PROTOCOL_MAJOR, run_id=config.run_id, version=1, iteration=1, spec=model.spec,
+                            tensors=tensors_from_module(model.policy))
+    other.publish(keys.weights, encode(weights))
+    other.publish(keys.mixing, _mixing(config.run_id, 1))
+    other.publish(keys.mixing, b"\xc1 not msgpack")
+    assert link.poll(stop)
+    assert link.policy is not None
+    assert link.policy.version == 1
+    assert link.rejections.counts == {"malformed": 1}
+    assert not link.can_act()  # neither learner nor scheduler is alive yet
+    learner, scheduler = other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))
+    assert link.can_act()
+    assert link.p_partial == 0.0  # relabel mode acts on full views while mixing lasts
+    scheduler.close()
+    assert not link.can_act()
+    learner.close()
+    other.publish(keys.command, encode(Command(v=PROTOCOL_MAJOR, run_id=config.run_id, command="stop")))
+    link.poll(stop)
+    assert stop.is_set()
+    other.publish(keys.mixing, _mixing(config.run_id, 1, phase="done"))
+    assert not link.poll(stop)
+    other.close()
