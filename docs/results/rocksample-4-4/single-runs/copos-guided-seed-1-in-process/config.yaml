@@ -13,11 +13,11 @@ schedule:
   rate: 5.0
   table: []
 guided_mode: act
-actors: 2
+actors: 1
 envs_per_actor: 8
 history_length: 4
 chunk_rows: 64
-seed: 0
+seed: 1
 torch_threads: 1
 ppo:
   batch_steps: 2048
@@ -31,6 +31,7 @@ ppo:
   - 64
   - 64
   activation: tanh
+  critic_view: same
   value_coef: 0.5
   entropy_coef: 0.0
   max_grad_norm: 0.5
@@ -56,8 +57,10 @@ copos:
   - 32
   - 32
   activation: tanh
-  kl: 0.01
-  entropy_bound_discrete: 0.01
+  critic_view: same
+  obs_norm: true
+  kl: 0.005
+  entropy_bound_discrete: 0.005
   entropy_bound_continuous: auto
   total_steps: null
   cg_iters: 10
@@ -83,6 +86,8 @@ trpo:
   - 32
   - 32
   activation: tanh
+  critic_view: same
+  obs_norm: true
   max_kl: 0.01
   kl_tolerance: 1.5
   cg_iters: 10
@@ -112,12 +117,18 @@ sac:
   critic_view: same
 sac_iteration_updates: 1000
 sac_max_ahead_steps: 1000
+max_policy_lag: null
+replay_checkpoint_every: 0
 bus:
   mode: client
   connect: []
   listen: []
   multicast_scouting: false
   connect_timeout_s: 10.0
+  security:
+    tls: null
+    usrpwd: null
+    access_control: null
 api:
   host: 127.0.0.1
   port: 8000
