@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 
@@ -69,3 +70,13 @@ def wait_for(condition: Callable[[], bool], timeout: float, what: str, process: 
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout} s waiting for {what}")
         time.sleep(period)  # polling period of a deadline wait, not a fixed delay
+
+
+def stop_all(procs: Sequence[subprocess.Popen[bytes]], timeout: float = 30) -> None:
+    """SIGTERM every process still running, newest first, and wait until none is left."""
+    for proc in reversed(procs):
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+    for proc in procs:
+        proc.wait(timeout=timeout)
+    wait_for(lambda: alive([p.pid for p in procs]) == [], timeout, "every process to exit")

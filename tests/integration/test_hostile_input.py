@@ -4,7 +4,6 @@ and the run still completes."""
 from __future__ import annotations
 
 import json
-import signal
 import socket
 import subprocess
 import sys
@@ -17,7 +16,7 @@ import yaml
 from pogrl.proto import PROTOCOL_MAJOR, Decoder, Keys, NDArray, Stats, TrajectoryChunk, encode
 from pogrl.services.settings import BusSettings
 from pogrl.services.zenoh_bus import connect_when_ready
-from tests.integration.processes import alive, wait_for
+from tests.integration.processes import stop_all, wait_for
 
 
 def free_port() -> int:
@@ -104,9 +103,4 @@ def test_a_live_run_survives_bad_messages_on_every_topic(tmp_path: Path) -> None
         assert scheduler.get("rejected/malformed", 0) > 0  # and bad reports and commands the scheduler
     finally:
         bus.close()
-        for proc in reversed(procs):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in procs:
-            proc.wait(timeout=30)
-        wait_for(lambda: alive([p.pid for p in procs]) == [], 30, "every process to exit")
+        stop_all(procs)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import ast
 import json
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +14,7 @@ import yaml
 from pogrl.services.launcher import free_port
 from pogrl.services.settings import BusSettings
 from pogrl.services.zenoh_bus import connect_when_ready
-from tests.integration.processes import alive, pogrl_command, wait_for
+from tests.integration.processes import pogrl_command, stop_all, wait_for
 
 CLIENT = Path(__file__).resolve().parents[2] / "examples" / "robot_client"
 STDLIB = set(sys.stdlib_module_names)
@@ -95,12 +94,7 @@ def test_the_protocol_only_client_trains_a_live_run(tmp_path: Path) -> None:
         assert max(r["policy/clip_fraction"] for r in records) < 0.05
         assert max(r["policy/kl"] for r in records) < 0.02
     finally:
-        for proc in [*reversed(procs), *([client] if client else [])]:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in [*procs, *([client] if client else [])]:
-            proc.wait(timeout=30)
-        wait_for(lambda: alive([p.pid for p in procs]) == [], 30, "every process to exit")
+        stop_all([*([client] if client else []), *procs])
 
 
 def test_the_clients_history_network_and_chunks_match_pogrl(tmp_path: Path) -> None:

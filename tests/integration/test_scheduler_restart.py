@@ -15,7 +15,7 @@ from pogrl.scheduler.persistence import SCHEDULER_STATE_FILE, load_state
 from pogrl.services.bus import Subscription
 from pogrl.services.settings import BusSettings
 from pogrl.services.zenoh_bus import connect_when_ready
-from tests.integration.processes import alive, pogrl_command, wait_for
+from tests.integration.processes import pogrl_command, stop_all, wait_for
 from tests.integration.test_hostile_input import free_port
 
 CONFIG_N_MIX = 200_000  # the config's schedule
@@ -93,9 +93,4 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
         assert all(p.poll() is None for p in procs.values())  # nothing else crashed
     finally:
         bus.close()
-        for proc in reversed(list(procs.values())):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in procs.values():
-            proc.wait(timeout=30)
-        wait_for(lambda: alive([p.pid for p in procs.values()]) == [], 30, "every process to exit")
+        stop_all(list(procs.values()))

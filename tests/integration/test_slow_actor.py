@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import subprocess
 import time
 from collections import Counter, defaultdict
@@ -18,7 +17,7 @@ from pogrl.proto import Decoder, Keys, TrajectoryChunk
 from pogrl.services.bus import Subscription
 from pogrl.services.settings import BusSettings
 from pogrl.services.zenoh_bus import connect_when_ready
-from tests.integration.processes import alive, pogrl_command, wait_for
+from tests.integration.processes import pogrl_command, stop_all, wait_for
 from tests.integration.test_hostile_input import free_port
 
 ACTORS, ENVS, CHUNK_ROWS = 3, 2, 16
@@ -85,12 +84,7 @@ def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[lis
         return records, json.loads(summary.read_text()), log
     finally:
         bus.close()
-        for proc in reversed(procs):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in procs:
-            proc.wait(timeout=30)
-        wait_for(lambda: alive([p.pid for p in procs]) == [], 30, "every process to exit")
+        stop_all(procs)
 
 
 def assert_much_slower(log: ChunkLog) -> None:
