@@ -106,6 +106,12 @@ class ActorCore:
     def _push(self, full: np.ndarray, partial: np.ndarray, prev: np.ndarray, start: np.ndarray) -> None:
         acted_obs = np.where(self._acted[:, None], partial, full)
         self.history.push(acted_obs, self._acted, prev, start)
+        self._newest = (full, prev, start)  # for a recurrent policy whose critic reads full-view frames
+
+    def _full_frames(self) -> np.ndarray:
+        """[n, frame_dim] full-view frames of the newest step (flag 0), as the learner rebuilds them."""
+        full, prev, start = self._newest
+        return self.layout.frames(full, np.zeros(len(full), dtype=bool), np.where(start[:, None], 0.0, prev))
 
     def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
         """One step of every environment; returns the chunks that became complete."""
@@ -119,7 +125,10 @@ class ActorCore:
             for i, adder in enumerate(self.adders):
                 if adder.pending == 0:
                     adder.policy_state = states[i]
-        actions, log_probs = policy.act(self.history.inputs())
+        if getattr(policy, "needs_full_frames", False):
+            actions, log_probs = policy.act(self.history.inputs(), self._full_frames())  # type: ignore[call-arg]
+        else:
+            actions, log_probs = policy.act(self.history.inputs())
         env_actions = actions
         if isinstance(self.action_space, gym.spaces.Box):
             env_actions = np.clip(actions, self.action_space.low, self.action_space.high)

@@ -42,11 +42,18 @@ class RecurrentActingPolicy:
         if isinstance(other, RecurrentActingPolicy) and other._state is not None:
             self._state = other._state.clone()
 
+    @property
+    def needs_full_frames(self) -> bool:
+        """The critic's LSTM reads the full-view frame of each step (an asymmetric critic)."""
+        return self.net.spec.critic_full
+
     @torch.no_grad()
-    def act(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """One step for [n, frame_dim] newest frames; advances the state."""
+    def act(self, frames: np.ndarray, full_frames: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """One step for [n, frame_dim] newest frames (and their full-view frames, `needs_full_frames`);
+        advances the state."""
         state = self._ensure(len(frames))
-        features, _, self._state = self.net.features(torch.from_numpy(frames).unsqueeze(1), state)
+        critic = None if full_frames is None else torch.from_numpy(full_frames).unsqueeze(1)
+        features, _, self._state = self.net.features(torch.from_numpy(frames).unsqueeze(1), state, critic)
         dist = self.net.distribution(features.squeeze(1))
         if self.discrete:
             actions = torch.multinomial(dist.probs, 1, generator=self.generator).squeeze(-1)  # type: ignore[attr-defined]

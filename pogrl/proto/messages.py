@@ -138,6 +138,7 @@ class PolicySpec(msgspec.Struct, frozen=True, omit_defaults=True):
     activation: Literal["tanh", "relu"]
     lstm_hidden: NonNegInt = 0  # > 0: a recurrent policy (LSTM of this size over the newest frame)
     obs_norm: bool = False  # the network standardises its input: clip((x - obs_mean) / obs_std, -5, 5)
+    critic_full: bool = False  # recurrent: the critic's LSTM reads full-view frames (an asymmetric critic)
 
 
 class PolicyWeights(_Message, frozen=True):

@@ -2,4 +2,4 @@
 
 PROTOCOL_MAJOR = 1
 PROTOCOL_MINOR = 2  # 1: PolicySpec.lstm_hidden, TrajectoryChunk.policy_state, kind squashed_gaussian;
-# 2: PolicySpec.obs_norm
+# 2: PolicySpec.obs_norm, PolicySpec.critic_full

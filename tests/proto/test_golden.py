@@ -69,7 +69,8 @@ def _doc_tables() -> dict[str, list[str]]:
 
 
 DOC_TABLES = _doc_tables()
-OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden", "obs_norm"}  # optional fields left out of the encoding when unset
+# optional fields left out of the encoding when unset
+OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden", "obs_norm", "critic_full"}
 
 
 def _encoded(table: str) -> list[str]:

@@ -84,6 +84,20 @@ def test_every_algorithm_runs_with_every_observation_setting(
     assert (tmp_path / "policy.pt").exists()
 
 
+@pytest.mark.parametrize(("algo", "task", "settings"), ALGORITHM_CASES, ids=[f"{a}-{t}" for a, t, _ in ALGORITHM_CASES])
+def test_every_actor_critic_runs_guided_with_an_asymmetric_critic(
+    algo: str, task: str, settings: dict[str, object], tmp_path: Path
+) -> None:
+    section = algo.replace("-", "_")
+    settings = {**settings, section: {**settings.get(section, {}), "critic_view": "full"}}  # type: ignore[dict-item]
+    config = build_config({"task": task, "algo": algo, "obs": "guided", "steps": 256, "actors": 1,
+                           "envs_per_actor": 2, "chunk_rows": 16, "mixing_interval_s": 0.05, **settings})
+    assert getattr(config, section).critic_view == "full"
+    summary = train_in_process(config, tmp_path)
+    assert summary["global_samples"] >= 256
+    assert summary["p_partial_final"] == 1.0
+
+
 def test_sac_refuses_a_discrete_task(tmp_path: Path) -> None:
     config = build_config({"task": "cartpole", "algo": "sac", "steps": 64, "actors": 1})
     with pytest.raises(RunFailedError, match="continuous"):

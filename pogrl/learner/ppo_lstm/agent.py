@@ -23,7 +23,8 @@ class PPOLSTM:
             raise ValueError(f"PPO-LSTM reads one frame per step (history length 1), got {layout.length}")
         self.config = config
         spec = PolicySpec(kind="categorical" if layout.discrete else "gaussian", input_dim=layout.frame_dim,
-                          action_dim=layout.action_dim, hidden=[], activation="tanh", lstm_hidden=config.lstm_hidden)
+                          action_dim=layout.action_dim, hidden=[], activation="tanh", lstm_hidden=config.lstm_hidden,
+                          critic_full=config.critic_view == "full")
         self.model = RecurrentActorCritic(spec)
         self.policy = self.model.policy
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, eps=1e-5)

@@ -24,6 +24,7 @@ class SequenceBatch(NamedTuple):
     advantages: torch.Tensor  # [S, T]
     returns: torch.Tensor  # [S, T]
     partial: torch.Tensor  # [n] bool, the real steps only: the newest frame was partial
+    critic_frames: torch.Tensor | None = None  # [S, T, frame_dim] full-view frames (spec.critic_full), else None
 
     @property
     def size(self) -> int:
@@ -33,7 +34,8 @@ class SequenceBatch(NamedTuple):
         """Sequences idx; `partial` (flat, for metrics) is kept whole."""
         f = self
         return SequenceBatch(f.frames[idx], f.mask[idx], f.state0[idx], f.actions[idx], f.log_probs[idx],
-                             f.advantages[idx], f.returns[idx], f.partial)
+                             f.advantages[idx], f.returns[idx], f.partial,
+                             None if f.critic_frames is None else f.critic_frames[idx])
 
 
 def chunk_state(chunk: TrajectoryChunk, hidden: int) -> np.ndarray:
@@ -57,9 +59,10 @@ def make_sequence_batch(
     flags: Sequence[np.ndarray] | None = None,
 ) -> SequenceBatch:
     """Frames of each chunk's new rows plus its bootstrap row; values by running the LSTM over them."""
-    hidden = model.policy.spec.lstm_hidden
+    hidden, critic_full = model.policy.spec.lstm_hidden, model.policy.spec.critic_full
     n_seq, longest = len(chunks), max(chunk.n_new for chunk in chunks)
     frames = np.zeros((n_seq, longest + 1, layout.frame_dim), np.float32)
+    critic_frames = np.zeros_like(frames) if critic_full else frames
     states = np.stack([chunk_state(chunk, hidden) for chunk in chunks])
     partial = []
     for i, chunk in enumerate(chunks):
@@ -67,9 +70,14 @@ def make_sequence_batch(
         rows = layout.build(obs, view_flags, chunk.actions.to_numpy(), chunk.first_step - chunk.n_context)
         frames[i, : chunk.n_new + 1] = rows[chunk.n_context :]
         partial.append(view_flags[chunk.n_context : -1])
+        if critic_full:
+            full_obs, full_flags = chunk_view(chunk, "full")
+            full_rows = layout.build(full_obs, full_flags, chunk.actions.to_numpy(), chunk.first_step - chunk.n_context)
+            critic_frames[i, : chunk.n_new + 1] = full_rows[chunk.n_context :]
     frames_t, state0 = torch.from_numpy(frames), torch.from_numpy(states)
+    critic_t = torch.from_numpy(critic_frames) if critic_full else None
     with torch.no_grad():
-        _, critic_features, _ = model.policy.features(frames_t, state0)
+        _, critic_features, _ = model.policy.features(frames_t, state0, critic_t)
         values = model.values(critic_features).numpy().astype(np.float64)
     mask = np.zeros((n_seq, longest), bool)
     advantages = np.zeros((n_seq, longest), np.float32)
@@ -94,4 +102,5 @@ def make_sequence_batch(
         advantages=torch.from_numpy(advantages),
         returns=torch.from_numpy(returns),
         partial=torch.from_numpy(np.concatenate(partial)),
+        critic_frames=None if critic_t is None else critic_t[:, :longest].contiguous(),
     )

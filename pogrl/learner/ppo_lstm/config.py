@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pogrl.learner.views import CriticView
+
 
 @dataclass(frozen=True)
 class PPOLSTMConfig:
@@ -19,6 +21,7 @@ class PPOLSTMConfig:
     entropy_coef: float = 0.0  # weight of the entropy bonus
     max_grad_norm: float = 0.5  # gradient clipping by global norm
     normalize_advantages: bool = True  # over each minibatch's valid steps
+    critic_view: CriticView = "same"  # "full": asymmetric critic, the critic's LSTM reads full-view frames
 
     def __post_init__(self) -> None:
         for name in ("batch_steps", "minibatches", "epochs", "lstm_hidden"):

@@ -13,7 +13,7 @@ from pogrl.learner.ppo_lstm.networks import RecurrentActorCritic
 def ppo_lstm_loss(
     model: RecurrentActorCritic, batch: SequenceBatch, config: PPOLSTMConfig
 ) -> tuple[torch.Tensor, dict[str, float]]:
-    features, critic_features, _ = model.policy.features(batch.frames, batch.state0)
+    features, critic_features, _ = model.policy.features(batch.frames, batch.state0, batch.critic_frames)
     dist = model.policy.distribution(features)
     mask = batch.mask
     log_probs = dist.log_prob(batch.actions)[mask]

@@ -41,10 +41,17 @@ class RecurrentPolicyNet(nn.Module):
     def initial_state(self, n: int) -> State:
         return torch.zeros(n, STATE_ROWS, self.spec.lstm_hidden)
 
-    def features(self, frames: torch.Tensor, state: State) -> tuple[torch.Tensor, torch.Tensor, State]:
-        """Policy and critic LSTM outputs, each [n, T, hidden], over frames [n, T, frame_dim]; the last state."""
+    def features(self, frames: torch.Tensor, state: State, critic_frames: torch.Tensor | None = None
+                 ) -> tuple[torch.Tensor, torch.Tensor, State]:
+        """Policy and critic LSTM outputs, each [n, T, hidden], over frames [n, T, frame_dim]; the last state.
+
+        With `spec.critic_full` the critic's LSTM reads `critic_frames` (the full-view frames) instead.
+        """
+        if self.spec.critic_full and critic_frames is None:
+            raise ValueError("this policy's critic reads full-view frames (critic_full): pass critic_frames")
         policy_out, policy_state = _run(self.lstm, frames, state[:, 0], state[:, 1])
-        critic_out, critic_state = _run(self.critic_lstm, frames, state[:, 2], state[:, 3])
+        critic_in = critic_frames if self.spec.critic_full and critic_frames is not None else frames
+        critic_out, critic_state = _run(self.critic_lstm, critic_in, state[:, 2], state[:, 3])
         return policy_out, critic_out, torch.cat([policy_state, critic_state], dim=1)
 
     def distribution(self, features: torch.Tensor) -> Distribution:

@@ -80,3 +80,33 @@ def test_history_longer_than_one_frame_is_refused() -> None:
     actor = ActorCore(make_task("cartpole"), ActorSettings("run", "a", num_envs=1, history_length=4))
     with pytest.raises(ValueError, match="history length 1"):
         PPOLSTM(actor.layout, CONFIG)
+
+
+def test_an_asymmetric_critic_runs_on_full_frames_on_actor_and_learner_alike() -> None:
+    """The critic state an actor records at a chunk border is the learner's critic LSTM run over the
+    previous chunk's full-view frames; the policy state stays the acted frames'."""
+    actor = ActorCore(make_task("cartpole", mask="1,3"),
+                      ActorSettings("run", "a", num_envs=2, history_length=1, chunk_rows=5, seed=2))
+    algo = PPOLSTM(actor.layout, PPOLSTMConfig(batch_steps=64, epochs=1, lstm_hidden=8, critic_view="full"))
+    assert algo.policy.spec.critic_full
+    weights = PolicyWeights(v=PROTOCOL_MAJOR, run_id="run", version=0, iteration=0, spec=algo.policy.spec,
+                            tensors=tensors_from_module(algo.policy))
+    policy = make_acting_policy(weights, seed=0)
+    assert isinstance(policy, RecurrentActingPolicy)
+    assert policy.needs_full_frames
+    chunks = collect(actor, policy, 30, p=0.5)
+    batch = algo.make_batch(chunks, actor.layout, "acted")
+    assert batch.critic_frames is not None
+    assert not torch.equal(batch.critic_frames, batch.frames)  # half the steps were acted on the partial view
+    starts = {(c.episode_id, c.first_step): c for c in chunks}
+    pairs = [(i, starts[(c.episode_id, c.first_step + c.n_new)]) for i, c in enumerate(chunks)
+             if (c.episode_id, c.first_step + c.n_new) in starts]
+    assert pairs
+    for i, second in pairs:
+        n = chunks[i].n_new
+        _, _, state = algo.policy.features(batch.frames[i : i + 1, :n], batch.state0[i : i + 1],
+                                           batch.critic_frames[i : i + 1, :n])
+        assert second.policy_state is not None
+        torch.testing.assert_close(state[0], torch.from_numpy(second.policy_state.to_numpy()), atol=1e-5, rtol=1e-5)
+    with pytest.raises(ValueError, match="critic_full"):
+        algo.policy.features(batch.frames, batch.state0)
