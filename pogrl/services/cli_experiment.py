@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
+from types import FrameType
 from typing import Annotated
 
 import typer
@@ -12,6 +14,17 @@ def register(app: typer.Typer) -> None:
     """Add the `experiment` and `report` commands to `app`."""
     app.command("experiment")(experiment)
     app.command("report")(report)
+
+
+def _interrupt_on_signals() -> None:
+    """SIGTERM stops the grid as Ctrl-C does (each child stopped in order), and SIGINT works even when
+    the runner was started in the background, where the shell leaves SIGINT ignored."""
+
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def experiment(
@@ -44,6 +57,7 @@ def experiment(
             state = cell_state(out / cell.path, cell.config, resume)
             typer.echo(f"  {state.value:6} {cell.cell_id}  steps={cell.config.steps}")
         return
+    _interrupt_on_signals()
     try:
         result = run_grid(grid, cells, out, parallel=parallel, in_process=in_process, resume=resume, progress=progress,
                           retries=retries)

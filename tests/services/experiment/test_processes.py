@@ -39,7 +39,8 @@ def test_cells_run_as_train_processes_two_at_a_time(tmp_path: Path) -> None:
         assert (run_dir / "train.log").exists()
 
 
-def test_ctrl_c_stops_every_child_and_their_services(tmp_path: Path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_stops_every_child_and_their_services(tmp_path: Path, signum: signal.Signals) -> None:
     config = tmp_path / "grid.yaml"
     config.write_text(yaml.safe_dump({
         "name": "stop", "base": {**TINY, "steps": 10_000_000},
@@ -53,8 +54,8 @@ def test_ctrl_c_stops_every_child_and_their_services(tmp_path: Path) -> None:
         wait_for(lambda: len(children_of(runner.pid)) == 2
                  and all(len(children_of(c)) == 4 for c in children_of(runner.pid)), 90, "two runs' services", runner)
         every = descendants(runner.pid)
-        print("live descendants before SIGINT:", every)
-        runner.send_signal(signal.SIGINT)
+        print(f"live descendants before {signum.name}:", every)
+        runner.send_signal(signum)
         assert runner.wait(timeout=60) == 130
         wait_for(lambda: alive(every) == [], 30, "every child and service to exit")
         print("observed: runner exit 130, no descendant left")
