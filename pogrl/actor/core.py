@@ -9,7 +9,8 @@ import numpy as np
 
 from pogrl.actor.adder import EpisodeAdder
 from pogrl.actor.history import HistoryLayout, HistoryWindow
-from pogrl.actor.observation import ObservationModel
+from pogrl.actor.observation import ObservationModel, Stage
+from pogrl.actor.observation.base import is_stateless, views_of_rows
 from pogrl.actor.policy import AnyActingPolicy
 from pogrl.actor.tasks import Task
 from pogrl.proto import TrajectoryChunk
@@ -56,10 +57,14 @@ class ActorCore:
             [task.make_env for _ in range(settings.num_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP
         )
         self.models: list[ObservationModel] = [task.make_observation_model() for _ in range(settings.num_envs)]
+        # a stateless model makes every environment's views in one call (the models are all alike)
+        self._rows_model = self.models[0] if all(is_stateless(m) for m in self.models) else None
         single = self.envs.envs[0]
         obs_dim = int(np.prod(single.observation_space.shape or (1,)))
         self.layout = layout_for(single, self.models[0].view_dim(obs_dim), settings.history_length)
         self.action_space = single.action_space
+        space = self.action_space
+        self._bounds = (space.low, space.high) if isinstance(space, gym.spaces.Box) else None  # actions are clipped
         self.rng = np.random.default_rng([settings.seed, 1])
         self.history = HistoryWindow(self.layout, settings.num_envs)
         self.adders = [
@@ -78,7 +83,7 @@ class ActorCore:
         """Reset every environment; deferred to the first step so the first views use its p_partial."""
         n = self.settings.num_envs
         obs, _ = self.envs.reset(seed=[self.settings.seed * 10_000 + i for i in range(n)])
-        full, partial = self._views(obs, np.ones(n, dtype=bool))
+        full, partial = self._views(self._rows(obs), True)
         self._acted = self._draw(n)
         for i in range(n):
             self.adders[i].start(self._next_episode(), full[i], partial[i], bool(self._acted[i]))
@@ -96,11 +101,20 @@ class ActorCore:
     def _draw(self, n: int) -> np.ndarray:
         return self.rng.random(n) < self._p_partial
 
-    def _views(self, obs: np.ndarray, reset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pairs = [
-            (model.reset if reset[i] else model.step)(np.asarray(obs[i]).ravel(), self.rng)
-            for i, model in enumerate(self.models)
-        ]
+    @staticmethod
+    def _rows(obs: np.ndarray) -> np.ndarray:
+        """[n, obs_dim] float32 observations of the vector env's batch."""
+        return np.asarray(obs, dtype=np.float32).reshape(len(obs), -1)
+
+    def _views(self, obs: np.ndarray, first: bool, envs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(full, partial) views of [m, obs_dim] observations of `envs` (default: every environment);
+        `first`: the observations start episodes (model.reset) rather than continue them (model.step)."""
+        if self._rows_model is not None:
+            assert isinstance(self._rows_model, Stage)
+            return views_of_rows(self._rows_model, obs, self.rng)
+        indices = range(len(self.models)) if envs is None else envs.tolist()
+        pairs = [(self.models[i].reset if first else self.models[i].step)(row, self.rng)
+                 for i, row in zip(indices, obs, strict=True)]
         return np.stack([f for f, _ in pairs]), np.stack([p for _, p in pairs])
 
     def _push(self, full: np.ndarray, partial: np.ndarray, prev: np.ndarray, start: np.ndarray) -> None:
@@ -130,31 +144,34 @@ class ActorCore:
         else:
             actions, log_probs = policy.act(self.history.inputs())
         env_actions = actions
-        if isinstance(self.action_space, gym.spaces.Box):
-            env_actions = np.clip(actions, self.action_space.low, self.action_space.high)
+        if self._bounds is not None:
+            env_actions = np.minimum(np.maximum(actions, self._bounds[0]), self._bounds[1])
         obs, rewards, terminated, truncated, infos = self.envs.step(env_actions)
+        obs = self._rows(obs)
         done = terminated | truncated
-        if done.any():
+        ended = np.flatnonzero(done)
+        after = obs
+        if len(ended):
+            after = obs.copy()
             final = infos["final_obs"]
-            after = np.stack([np.asarray(final[i] if done[i] else obs[i], dtype=np.float32).ravel()
-                              for i in range(len(done))])
-        else:
-            after = obs
-        next_full, next_partial = self._views(after, np.zeros(len(done), dtype=bool))
+            for k in ended.tolist():
+                after[k] = np.asarray(final[k], dtype=np.float32).ravel()
+        next_full, next_partial = self._views(after, False)
         next_acted = self._draw(len(done))
+        version = policy.version
         for i, adder in enumerate(self.adders):
-            chunk = adder.add(actions[i], float(log_probs[i]), float(rewards[i]), bool(terminated[i]),
-                              bool(truncated[i]), next_full[i], next_partial[i], bool(next_acted[i]),
-                              policy.version, self._seq)
+            chunk = adder.add(actions[i], log_probs[i], rewards[i], terminated[i], truncated[i], next_full[i],
+                              next_partial[i], next_acted[i], version, self._seq)
             if chunk is not None:
                 self._next_seq()
                 chunks.append(chunk)
         self.env_steps += len(done)
         prev = self.layout.encode_actions(actions)
-        for k in np.flatnonzero(done).tolist():
-            next_full[k], next_partial[k] = self.models[k].reset(np.asarray(obs[k]).ravel(), self.rng)
-            next_acted[k] = bool(self._draw(1)[0])
-            self.adders[k].start(self._next_episode(), next_full[k], next_partial[k], bool(next_acted[k]))
+        if len(ended):
+            next_full[ended], next_partial[ended] = self._views(obs[ended], True, ended)
+            next_acted[ended] = self._draw(len(ended))
+            for k in ended.tolist():
+                self.adders[k].start(self._next_episode(), next_full[k], next_partial[k], bool(next_acted[k]))
         self._acted = next_acted
         self._push(next_full, next_partial, prev, done)
         policy.reset(done)

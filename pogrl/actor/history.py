@@ -84,10 +84,15 @@ class HistoryWindow:
 
         prev_actions is [num_envs, action_dim] encoded; rows starting an episode are zeroed here.
         """
-        prev = np.where(episode_start[:, None], 0.0, prev_actions).astype(np.float32)
-        self._window[:, 1:] = self._window[:, :-1].copy()
-        self._window[episode_start] = 0.0
-        self._window[:, 0] = self.layout.frames(obs, flags, prev)
+        window, obs_dim = self._window, self.layout.obs_dim
+        window[:, 1:] = window[:, :-1].copy()
+        newest = window[:, 0]  # written in place: [flag, observation, previous action]
+        newest[:, 0] = flags
+        newest[:, 1 : 1 + obs_dim] = obs
+        newest[:, 1 + obs_dim :] = prev_actions
+        if episode_start.any():
+            window[episode_start, 1:] = 0.0
+            window[episode_start, 0, 1 + obs_dim :] = 0.0
 
     def inputs(self) -> np.ndarray:
         """[num_envs, input_dim] policy inputs, newest frame first."""

@@ -57,7 +57,7 @@ def _cluster_app() -> typer.Typer:
         directory = run_dir or Path("runs") / run_config.run_id
         placement = Placement(config=str(config.resolve()), connect=endpoint, listen=listen or endpoint,
                               run_dir=str(directory.resolve()), api_port=api_port,
-                              router_config=run_config.bus.security.enabled, resume=resume)
+                              router_config=run_config.bus.security.enabled, resume=resume, scheduler_state=True)
         n_actors = run_config.actors if actors is None else actors
         cluster = Cluster(run_config, placement, n_actors, directory / "logs", api=api, only=only)
         if dry_run:

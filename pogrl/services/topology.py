@@ -26,6 +26,8 @@ class Placement:
     api_token_file: str | None = None  # a mounted secret holding the API token
     router_config: bool = False  # pass --config to the router (needed for bus.security)
     resume: bool = False
+    scheduler_state: bool = False  # the scheduler keeps its state file in run_dir (local processes; in a
+    # container it would need the learner's volume, so compose and k8s leave it off)
 
 
 @dataclass(frozen=True)
@@ -38,7 +40,8 @@ class Service:
 
 def local_placement(config: str, endpoint: str, run_dir: str, api_port: int = 8000) -> Placement:
     """One machine: the router listens on the endpoint everyone dials (tcp/127.0.0.1:PORT)."""
-    return Placement(config=config, connect=endpoint, listen=endpoint, run_dir=run_dir, api_port=api_port)
+    return Placement(config=config, connect=endpoint, listen=endpoint, run_dir=run_dir, api_port=api_port,
+                     scheduler_state=True)
 
 
 def service_args(role: str, placement: Placement, index: int | None = None) -> tuple[str, ...]:
@@ -48,7 +51,8 @@ def service_args(role: str, placement: Placement, index: int | None = None) -> t
     if role == "router":
         return ("router", "--listen", p.listen, *(("--config", p.config) if p.router_config else ()))
     if role == "scheduler":
-        return ("scheduler", *common)
+        state = ("--run-dir", p.run_dir, *(("--resume",) if p.resume else ())) if p.scheduler_state else ()
+        return ("scheduler", *common, *state)
     if role == "api":
         extra = (*(("--host", p.api_host) if p.api_host else ()),
                  *(("--token-file", p.api_token_file) if p.api_token_file else ()))

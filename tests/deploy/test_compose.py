@@ -142,7 +142,7 @@ def test_pogrl_train_starts_the_same_services_as_the_topology(tmp_path: Path,
                for name, args in _RecordingGroup.started]
     endpoint = started[0][1][-1]
     placement = Placement(config=str(tmp_path / "config.yaml"), connect=endpoint, listen=endpoint,
-                          run_dir=str(tmp_path), api_port=8123)
+                          run_dir=str(tmp_path), api_port=8123, scheduler_state=True)
     assert [(s.name, list(s.args)) for s in services(placement, actors=3)] == started
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -30,7 +30,13 @@ class Stage(ABC):
     `transform` receives float32 views it may modify in place (the partial view starts as a copy of
     the full one) and returns the pair it passes on, possibly longer (a flag dimension). `Compose`
     chains stages; used alone a stage is an `ObservationModel`.
+
+    A `stateless` stage (its views depend on nothing but the current observation and the rng) also
+    implements `transform_rows`, the same on [n, dim] views of n environments at once; the actor
+    then makes every environment's views in one call (`views_of_rows`).
     """
+
+    stateless: ClassVar[bool] = False
 
     @abstractmethod
     def view_dim(self, obs_dim: int) -> int: ...
@@ -40,6 +46,12 @@ class Stage(ABC):
         self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator, first: bool
     ) -> tuple[np.ndarray, np.ndarray]:
         """`first` is True on an episode's first observation (after reset)."""
+
+    def transform_rows(
+        self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Stateless stages only: `transform` of [n, dim] views (row i: environment i)."""
+        raise NotImplementedError(f"{type(self).__name__} keeps per-episode state; use transform per environment")
 
     def reset(self, full: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         view = np.array(full, dtype=np.float32)
@@ -59,3 +71,14 @@ def check_dims(dims: Sequence[int] | None, obs_dim: int, what: str) -> None:
 def dims_index(dims: Sequence[int] | None) -> slice | np.ndarray:
     """An index selecting `dims` (None: every dimension)."""
     return slice(None) if dims is None else np.asarray(dims, dtype=np.intp)
+
+
+def is_stateless(model: object) -> bool:
+    """Whether `model` is a stage whose views can be made for many environments in one call."""
+    return isinstance(model, Stage) and model.stateless
+
+
+def views_of_rows(model: Stage, full: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(full, partial) views [n, view_dim] of [n, obs_dim] observations through a stateless stage."""
+    view = np.array(full, dtype=np.float32)
+    return model.transform_rows(view, view.copy(), rng)

@@ -56,4 +56,8 @@ class BlindRegion(Stage):
         if first or not inside or self._held is None:
             self._held = partial.copy()
         shown = self._held if inside else partial
-        return np.append(full, np.float32(OUTSIDE)), np.append(shown, np.float32(INSIDE if inside else OUTSIDE))
+        n = len(full)
+        full_out, partial_out = np.empty(n + 1, np.float32), np.empty(n + 1, np.float32)
+        full_out[:n], full_out[n] = full, OUTSIDE
+        partial_out[:n], partial_out[n] = shown, INSIDE if inside else OUTSIDE
+        return full_out, partial_out

@@ -18,6 +18,10 @@ class Compose(Stage):
     def __repr__(self) -> str:
         return f"Compose({list(self.stages)!r})"
 
+    @property
+    def stateless(self) -> bool:  # type: ignore[override]
+        return all(stage.stateless for stage in self.stages)
+
     def view_dim(self, obs_dim: int) -> int:
         for stage in self.stages:
             obs_dim = stage.view_dim(obs_dim)
@@ -28,4 +32,11 @@ class Compose(Stage):
     ) -> tuple[np.ndarray, np.ndarray]:
         for stage in self.stages:
             full, partial = stage.transform(full, partial, rng, first)
+        return full, partial
+
+    def transform_rows(
+        self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        for stage in self.stages:
+            full, partial = stage.transform_rows(full, partial, rng)
         return full, partial

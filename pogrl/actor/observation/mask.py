@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -29,6 +30,7 @@ def parse_dims(text: str) -> tuple[int, ...]:
 class Mask(Stage):
     dims: tuple[int, ...]
     _index: np.ndarray = field(init=False, repr=False, compare=False)
+    stateless: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "dims", tuple(sorted(set(self.dims))))
@@ -42,4 +44,10 @@ class Mask(Stage):
         self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator, first: bool
     ) -> tuple[np.ndarray, np.ndarray]:
         partial[self._index] = 0.0
+        return full, partial
+
+    def transform_rows(
+        self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        partial[:, self._index] = 0.0
         return full, partial

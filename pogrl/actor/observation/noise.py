@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -14,6 +15,7 @@ class GaussianNoise(Stage):
     sigma: float
     dims: tuple[int, ...] | None = None  # None: every dimension
     _index: slice | np.ndarray = field(init=False, repr=False, compare=False)
+    stateless: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         if not self.sigma > 0:
@@ -31,4 +33,11 @@ class GaussianNoise(Stage):
     ) -> tuple[np.ndarray, np.ndarray]:
         count = len(partial) if self.dims is None else len(self.dims)
         partial[self._index] += rng.normal(0.0, self.sigma, count).astype(np.float32)
+        return full, partial
+
+    def transform_rows(
+        self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        count = partial.shape[1] if self.dims is None else len(self.dims)
+        partial[:, self._index] += rng.normal(0.0, self.sigma, (len(partial), count)).astype(np.float32)
         return full, partial

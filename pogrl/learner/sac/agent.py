@@ -64,12 +64,39 @@ class SAC:
         self.target_entropy = -float(a) if config.target_entropy is None else float(config.target_entropy)
         # one Adam for all three (same learning rate; Adam is per-parameter, so this is three Adams in one call)
         self.optimizer = _adam([*self.policy.parameters(), *self.critic.parameters(), self.log_alpha], config.lr)
+        self._seed = seed
         self.generator = torch.Generator().manual_seed(seed)
         self.num_updates = 0
         self._online = self.critic.params()
         self._target = self.critic_target.params()
         self._frozen = [t.detach() for t in self._online]  # share storage: always the current weights
         self._noise = torch.empty(0)
+
+    def to(self, device: torch.device | str) -> SAC:
+        """Move networks, targets, temperature, optimiser state and noise generator to `device` (in place).
+
+        The parameters keep their identity (the optimiser and the fused target lists still hold them);
+        the noise generator restarts from this SAC's seed on the new device (a CPU run is unchanged:
+        moving to the device it is on is a no-op).
+        """
+        device = torch.device(device)
+        if self.log_alpha.device == device:
+            return self
+        held = [p for group in self.optimizer.param_groups for p in group["params"]]
+        for module in (self.policy, self.critic, self.critic_target):
+            module.to(device)
+        self.log_alpha.data = self.log_alpha.data.to(device)
+        moved = [*self.policy.parameters(), *self.critic.parameters(), self.log_alpha]
+        if len(held) != len(moved) or any(a is not b for a, b in zip(held, moved, strict=False)):
+            raise RuntimeError(f"moving SAC to {device} replaced its parameters")  # pragma: no cover
+        for state in self.optimizer.state.values():  # moments and (fused Adam) step counts live with the params
+            for name, value in state.items():
+                if isinstance(value, torch.Tensor):
+                    state[name] = value.to(device)
+        self._frozen = [t.detach() for t in self._online]
+        self.generator = torch.Generator(device).manual_seed(self._seed)
+        self._noise = torch.empty(0, device=device)
+        return self
 
     @property
     def alpha(self) -> float:
@@ -91,7 +118,7 @@ class SAC:
         """[2n, action_dim] standard normals: rows :n for pi(s), rows n: for pi(s') (in that order)."""
         shape = (2 * n, self.layout.action_dim)
         if self._noise.shape != shape:
-            self._noise = torch.empty(shape)
+            self._noise = torch.empty(shape, device=self._noise.device)
         return self._noise.normal_(generator=self.generator)
 
     def update(self, batch: ReplayBatch) -> dict[str, float]:

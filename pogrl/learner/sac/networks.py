@@ -64,7 +64,8 @@ class QEnsemble(nn.Module):
         if activation not in ("relu", "tanh"):
             raise ValueError(f"unknown activation {activation!r}")
         self.members = members
-        self.activation = torch.relu if activation == "relu" else torch.tanh
+        # in place on each layer's fresh baddbmm output (its backward does not read that output): no extra tensor
+        self.activation = torch.relu_ if activation == "relu" else torch.tanh_
         widths = [input_dim + action_dim, *hidden, 1]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()

@@ -177,3 +177,12 @@ def test_fused_critic_equals_two_separate_mlps() -> None:
             if k < 2:
                 h = torch.relu(h)
         torch.testing.assert_close(critic(x, a)[i], h[:, 0])
+
+
+def test_to_the_device_it_is_on_changes_nothing() -> None:
+    a, b = _sac(seed=0), _sac(seed=0)
+    a.update(_batch())
+    b.update(_batch())
+    assert b.to("cpu") is b
+    assert a.update(_batch(seed=3)) == b.update(_batch(seed=3))
+
