@@ -51,7 +51,7 @@ class Stage(ABC):
         self, full: np.ndarray, partial: np.ndarray, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray]:
         """Stateless stages only: `transform` of [n, dim] views (row i: environment i)."""
-        raise NotImplementedError(f"{type(self).__name__} keeps per-episode state; use transform per environment")
+        raise TypeError(f"{type(self).__name__} keeps per-episode state; use transform per environment")
 
     def reset(self, full: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         view = np.array(full, dtype=np.float32)

@@ -40,5 +40,5 @@ def test_only_stages_without_episode_state_are_stateless() -> None:
     assert not is_stateless(RandomFreeze(0.1, 3))
     assert not is_stateless(Compose([Mask((0,)), RandomFreeze(0.1, 3)]))
     assert not is_stateless(object())
-    with pytest.raises(NotImplementedError):
+    with pytest.raises(TypeError, match="per-episode state"):
         BlindRegion(Band(0, 0.0, 1.0)).transform_rows(np.zeros((1, 2)), np.zeros((1, 2)), np.random.default_rng(0))
