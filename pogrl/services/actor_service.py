@@ -63,6 +63,7 @@ class ActorService:
                 if not link.can_act():
                     for chunk in self.core.flush():
                         self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                    stats.maybe_publish(self._version(), self.core.env_steps, link.rejection_counters())
                     wake.wait(IDLE_WAIT_S)
                     wake.clear()
                     continue
@@ -74,4 +75,8 @@ class ActorService:
                     stop.wait((self.slowdown - 1.0) * (time.perf_counter() - started))
                 stats.maybe_publish(link.policy.version, self.core.env_steps, link.rejection_counters())
         finally:
+            stats.maybe_publish(self._version(), self.core.env_steps, link.rejection_counters(), force=True)
             self.core.close()
+
+    def _version(self) -> int:
+        return 0 if self.link.policy is None else self.link.policy.version

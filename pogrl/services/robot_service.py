@@ -87,6 +87,5 @@ class RobotService:
                     missed_reported = missed
         finally:
             if link.policy is not None:
-                stats._last = 0.0  # the final counters go out at once
-                stats.maybe_publish(link.policy.version, self.core.env_steps, self.counters())
+                stats.maybe_publish(link.policy.version, self.core.env_steps, self.counters(), force=True)
             self.core.close()

@@ -66,9 +66,11 @@ class StatsPublisher:
     interval_s: float
     _last: float = 0.0
 
-    def maybe_publish(self, policy_version: int, steps: int, counters: dict[str, float] | None = None) -> None:
+    def maybe_publish(self, policy_version: int, steps: int, counters: dict[str, float] | None = None,
+                      force: bool = False) -> None:
+        """Publish when `interval_s` has passed since the last one (`force`: now, e.g. a process's last word)."""
         now = time.time()
-        if now - self._last < self.interval_s:
+        if not force and now - self._last < self.interval_s:
             return
         self._last = now
         stats = Stats(

@@ -88,12 +88,18 @@ def test_a_live_run_survives_bad_messages_on_every_topic(tmp_path: Path) -> None
         assert all(p.poll() is None or p.returncode == 0 for p in procs)
         dropped = json.loads(summary.read_text())["dropped"]
         counters: dict[str, dict[str, float]] = {}
-        for sample in stats.inbox.drain():
-            try:
-                message = Decoder(Stats).decode(sample.payload, "spray")
-            except Exception:  # the test's own sprayed stats are among them
-                continue
-            counters[f"{message.role}/{message.process_id}"] = dict(message.counters)
+
+        def rejections_reported() -> bool:  # each process reports its counts in its next Stats
+            for sample in stats.inbox.drain():
+                try:
+                    message = Decoder(Stats).decode(sample.payload, "spray")
+                except Exception:  # the test's own sprayed stats are among them
+                    continue
+                counters[f"{message.role}/{message.process_id}"] = dict(message.counters)
+            return all(counters.get(name, {}).get("rejected/malformed", 0) > 0
+                       for name in ("actor/actor-0", "scheduler/scheduler"))
+
+        wait_for(rejections_reported, 30, "actor and scheduler Stats with their rejection counts")
         print(f"observed: learner dropped {dropped}; actor counters {counters.get('actor/actor-0')}")
         for reason in ("malformed", "version", "nonfinite", "unknown_run", "schema"):
             assert dropped.get(reason, 0) > 0, reason
