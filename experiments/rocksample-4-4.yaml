@@ -1,6 +1,7 @@
 # RockSample(4,4) rows of Tables I and II at the paper's budget (3M steps): COPOS and TRPO on the
 # partial view, COPOS-guided, and COPOS and TRPO on the full view for Table I. 5 seeds per cell
-# (the paper: 50). One actor with 8 boards per cell, so two cells run side by side on 2 cores.
+# (the paper: 50). One actor with 32 boards per cell (the task preset), so two cells run side by
+# side on 2 cores.
 #   pogrl experiment experiments/rocksample-4-4.yaml --parallel 2
 #   pogrl report runs/experiments/rocksample-4-4
 name: rocksample-4-4
@@ -8,7 +9,7 @@ description: RockSample(4,4), paper budget (3M steps), COPOS / COPOS-guided / TR
 base:
   steps: 3000000
   actors: 1
-  envs_per_actor: 8
+  envs_per_actor: 32
 axes:
   tasks: [rocksample-4-4]
   algos: [copos, trpo]

@@ -27,8 +27,8 @@ class ActorSettings:
     id_base: int = 0  # first chunk seq and episode id; a restarted actor must start above its predecessor
 
 
-def layout_for(env: gym.Env, obs_dim: int, history_length: int) -> HistoryLayout:
-    space = env.action_space
+def layout_for(space: gym.Space, obs_dim: int, history_length: int) -> HistoryLayout:
+    """The history layout for an action space and a view of `obs_dim` entries."""
     if isinstance(space, gym.spaces.Discrete):
         return HistoryLayout(obs_dim=obs_dim, action_dim=int(space.n), discrete=True, length=history_length)
     if isinstance(space, gym.spaces.Box):
@@ -43,7 +43,7 @@ def task_layout(task: Task, history_length: int) -> HistoryLayout:
     try:
         obs_dim = int(np.prod(env.observation_space.shape or (1,)))
         view_dim = task.make_observation_model().view_dim(obs_dim)
-        return layout_for(env, view_dim, history_length)
+        return layout_for(env.action_space, view_dim, history_length)
     finally:
         env.close()
 
@@ -53,16 +53,16 @@ class ActorCore:
 
     def __init__(self, task: Task, settings: ActorSettings) -> None:
         self.settings = settings
-        self.envs = gym.vector.SyncVectorEnv(
-            [task.make_env for _ in range(settings.num_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP
+        self.envs: gym.vector.VectorEnv = (
+            task.make_vector_env(settings.num_envs) if task.make_vector_env is not None else gym.vector.SyncVectorEnv(
+                [task.make_env for _ in range(settings.num_envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
         )
         self.models: list[ObservationModel] = [task.make_observation_model() for _ in range(settings.num_envs)]
         # a stateless model makes every environment's views in one call (the models are all alike)
         self._rows_model = self.models[0] if all(is_stateless(m) for m in self.models) else None
-        single = self.envs.envs[0]
-        obs_dim = int(np.prod(single.observation_space.shape or (1,)))
-        self.layout = layout_for(single, self.models[0].view_dim(obs_dim), settings.history_length)
-        self.action_space = single.action_space
+        obs_dim = int(np.prod(self.envs.single_observation_space.shape or (1,)))
+        self.action_space = self.envs.single_action_space
+        self.layout = layout_for(self.action_space, self.models[0].view_dim(obs_dim), settings.history_length)
         space = self.action_space
         self._bounds = (space.low, space.high) if isinstance(space, gym.spaces.Box) else None  # actions are clipped
         self.rng = np.random.default_rng([settings.seed, 1])
@@ -82,7 +82,7 @@ class ActorCore:
     def _begin(self) -> None:
         """Reset every environment; deferred to the first step so the first views use its p_partial."""
         n = self.settings.num_envs
-        obs, _ = self.envs.reset(seed=[self.settings.seed * 10_000 + i for i in range(n)])
+        obs, _ = self.envs.reset(seed=[self.settings.seed * 10_000 + i for i in range(n)])  # type: ignore[arg-type]
         full, partial = self._views(self._rows(obs), True)
         self._acted = self._draw(n)
         for i in range(n):

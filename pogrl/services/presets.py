@@ -3,8 +3,10 @@
 As the paper's supplementary table, COPOS and TRPO take batches of 2000 steps on the MuJoCo tasks
 (5000 elsewhere, their default). On RockSample the lab's COPOS script uses a KL bound and an
 entropy bound of 0.005 (the paper's table: 0.01), which keeps the policy exploring long enough to
-find rock sampling (docs/results/README.md). A field the user sets always wins; the resolved
-values are written to the run's config.yaml.
+find rock sampling (docs/results/README.md), and its boards run fastest as one actor process
+stepping 32 boards at once (`benchmarks/`: the learner and that actor then take one core each on a
+2-core machine; more actor processes only compete with the learner). A field the user sets always
+wins; the resolved values are written to the run's config.yaml.
 """
 
 from __future__ import annotations
@@ -13,15 +15,15 @@ from typing import Any
 
 from pogrl.actor.tasks.mujoco import MASKED_MUJOCO
 
-Preset = dict[str, dict[str, Any]]  # run-config section -> fields
+Preset = dict[str, Any]  # run-config section -> fields, or a top-level field -> its value
 
 _MUJOCO_BATCH: Preset = {"copos": {"batch_steps": 2000}, "trpo": {"batch_steps": 2000}}
-_ROCKSAMPLE_COPOS: Preset = {"copos": {"kl": 0.005, "entropy_bound_discrete": 0.005}}
+_ROCKSAMPLE: Preset = {"copos": {"kl": 0.005, "entropy_bound_discrete": 0.005}, "actors": 1, "envs_per_actor": 32}
 
 TASK_PRESETS: dict[str, Preset] = {
     **{task_id: _MUJOCO_BATCH for task_id in MASKED_MUJOCO},
-    "rocksample-4-4": _ROCKSAMPLE_COPOS,
-    "rocksample-5-7": _ROCKSAMPLE_COPOS,
+    "rocksample-4-4": _ROCKSAMPLE,
+    "rocksample-5-7": _ROCKSAMPLE,
 }
 
 
@@ -34,7 +36,9 @@ def with_task_presets(data: dict[str, Any]) -> dict[str, Any]:
     merged = dict(data)
     for section, fields in preset.items():
         given = merged.get(section)
-        if given is None:
+        if not isinstance(fields, dict):
+            merged.setdefault(section, fields)
+        elif given is None:
             merged[section] = dict(fields)
         elif isinstance(given, dict):
             merged[section] = {**fields, **given}

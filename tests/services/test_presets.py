@@ -22,6 +22,14 @@ def test_a_field_the_user_sets_wins_and_the_rest_of_the_preset_stays() -> None:
     assert (config.copos.kl, config.copos.entropy_bound_discrete, config.copos.vf_iters) == (0.02, 0.005, 3)
 
 
+def test_rocksample_runs_one_actor_of_32_boards_unless_told_otherwise() -> None:
+    rock = build_config({"task": "rocksample-4-4"})
+    assert (rock.actors, rock.envs_per_actor) == (1, 32)
+    told = build_config({"task": "rocksample-4-4"}, actors=2)
+    assert (told.actors, told.envs_per_actor) == (2, 32)
+    assert build_config({"task": "cartpole"}).actors == 2
+
+
 def test_the_resolved_config_round_trips_unchanged(tmp_path: Path) -> None:
     config = build_config({"task": "swimmer", "algo": "copos", "copos": {"batch_steps": 4000}})
     dump_config(config, tmp_path / "config.yaml")

@@ -19,3 +19,5 @@ class Task:
     baselines: tuple[tuple[str, float], ...] = ()  # named reference returns, e.g. ("exit-only", 8.57)
     success_key: str | None = None  # an info key that is true at the step an episode succeeds (None: no success)
     observation_names: tuple[str, ...] = ()  # one name per full-observation entry, when the task names them
+    # n environments stepped together in one VectorEnv (same-step autoreset); None: SyncVectorEnv of make_env
+    make_vector_env: Callable[[int], gym.vector.VectorEnv] | None = None

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 import torch
-from scipy.special import logsumexp, softmax
 
 DualFn = Callable[[np.ndarray], tuple[float, np.ndarray]]
 _INVALID = (1e6, np.zeros(2))  # the reference's answer for an invalid (eta, omega)
@@ -28,11 +27,15 @@ def discrete_dual(x: np.ndarray, f_w: np.ndarray, log_pi: np.ndarray, old_entrop
     if eta <= 0 or tau <= 0:
         return _INVALID
     z = (eta * log_pi + f_w) / tau
-    lse = logsumexp(z, axis=1)
-    p = softmax(z, axis=1)
+    top = z.max(axis=1, keepdims=True)
+    e = np.exp(z - top)
+    total = e.sum(axis=1)
+    lse = top[:, 0] + np.log(total)
+    p = e / total[:, None]
+    expected_z = np.einsum("ij,ij->i", p, z)
     value = eta * eps + omega * (beta_h - old_entropy) + tau * lse.mean()
-    d_eta = eps + (lse + (p * (log_pi - z)).sum(axis=1)).mean()
-    d_omega = beta_h - old_entropy + (lse - (p * z).sum(axis=1)).mean()
+    d_eta = eps + (lse + np.einsum("ij,ij->i", p, log_pi) - expected_z).mean()
+    d_omega = beta_h - old_entropy + (lse - expected_z).mean()
     return float(value), np.array([d_eta, d_omega])
 
 

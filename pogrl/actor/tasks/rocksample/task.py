@@ -11,6 +11,7 @@ from pogrl.actor.tasks.base import Task
 from pogrl.actor.tasks.options import TaskOptions
 from pogrl.actor.tasks.rocksample.env import DEFAULT_MAX_STEPS, DISCOUNT, RockSampleEnv
 from pogrl.actor.tasks.rocksample.layout import CANONICAL, RockSampleLayout
+from pogrl.actor.tasks.rocksample.vector_env import RockSampleVectorEnv
 
 
 class RockSampleOptions(TaskOptions):
@@ -25,7 +26,8 @@ def rocksample_task(task_id: str, options: RockSampleOptions, board: tuple[int, 
     hidden = tuple(range(layout.num_rocks))
     env = partial(RockSampleEnv, layout, options.max_steps)
     return Task(task_id, env, partial(Mask, hidden), discount=DISCOUNT,
-                baselines=(("exit-only", exit_only_return(layout)),))
+                baselines=(("exit-only", exit_only_return(layout)),),
+                make_vector_env=partial(RockSampleVectorEnv, layout, options.max_steps))
 
 
 def exit_only_return(layout: RockSampleLayout) -> float:
