@@ -2,7 +2,8 @@
 
 Per task, the same environment and the same number of environments on both sides:
 
-- raw: `gym.vector.SyncVectorEnv` (same-step autoreset, as the actor uses) stepped with random
+- raw: the vector env the actor steps (the task's own VectorEnv where it has one, as RockSample;
+  otherwise `gym.vector.SyncVectorEnv` with same-step autoreset) stepped with random
   actions drawn before the clock starts (uniform in the bounds; `--raw-actions gaussian`: the
   untrained policy's distribution, for envs whose step cost depends on the action);
 - actor: `ActorCore` stepping those environments with batched inference of the task's acting
@@ -63,9 +64,16 @@ class Clock:
         self.wall, self.cpu = time.perf_counter() - self.wall, time.process_time() - self.cpu
 
 
+def vector_env(task: Task, envs: int) -> gym.vector.VectorEnv:
+    """The vector env ActorCore builds for the task."""
+    if task.make_vector_env is not None:
+        return task.make_vector_env(envs)
+    return gym.vector.SyncVectorEnv([task.make_env for _ in range(envs)],
+                                    autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+
+
 def raw_seconds(task: Task, envs: int, steps: int, seed: int, actions_from: str = "uniform") -> Clock:
-    vec = gym.vector.SyncVectorEnv([task.make_env for _ in range(envs)],
-                                   autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    vec = vector_env(task, envs)
     space = vec.single_action_space
     rng = np.random.default_rng(seed)
     if isinstance(space, gym.spaces.Discrete):
@@ -216,7 +224,7 @@ def sections(task_id: str, envs: int, steps: int, sink: Sink) -> str:
 
         setattr(owner, name, call)
 
-    timed(core.envs, "step", "environments (SyncVectorEnv.step)")
+    timed(core.envs, "step", "environments (vector env step)")
     timed(policy, "act", "policy inference (act)")
     timed(core, "_views", "views (observation models)")
     timed(core, "_push", "history window")
@@ -233,7 +241,7 @@ def sections(task_id: str, envs: int, steps: int, sink: Sink) -> str:
     spent["adders (rows, chunks included)"] -= spent.get("chunks (build)", 0.0)
     spent["adders (rows)"] = spent.pop("adders (rows, chunks included)")
     spent["rest of ActorCore.step and publishing"] = total - sum(spent.values())
-    env = spent["environments (SyncVectorEnv.step)"]
+    env = spent["environments (vector env step)"]
     lines = [f"{label:40s} {seconds / steps * 1e6:8.1f} µs" for label, seconds in
              sorted(spent.items(), key=lambda kv: -kv[1])]
     lines.append(f"actor overhead / environment time: {(total - env) / env:.0%}")

@@ -71,6 +71,7 @@ class TrustRegionAgent(ABC):
         self.gamma = settings.gamma
         self.gae_lambda = settings.gae_lambda
         self.rejected_steps = 0
+        self.numpy_value_fit = True  # False: the value fit in torch (the same steps, slower; benchmarks compare)
 
     @abstractmethod
     def policy_step(self, batch: RolloutBatch) -> dict[str, float]:
@@ -96,7 +97,8 @@ class TrustRegionAgent(ABC):
         started = time.perf_counter()
         value_inputs = batch.value_inputs if self.value_stats is None else self.value_stats.apply(batch.value_inputs)
         info["loss/value"] = fit_value(self.value, self.value_optimizer, value_inputs, batch.returns,
-                                       self.settings.vf_iters, self.settings.vf_minibatch, generator)
+                                       self.settings.vf_iters, self.settings.vf_minibatch, generator,
+                                       use_numpy=self.numpy_value_fit)
         info["time/value_s"] = time.perf_counter() - started
         info["trust/rejected_total"] = float(self.rejected_steps)
         return info
