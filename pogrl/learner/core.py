@@ -72,6 +72,11 @@ class LearnerCore(ABC):
     def done(self) -> bool:
         """The budget is spent and every update it calls for has run."""
 
+    @property
+    def pacing_limit(self) -> int | None:
+        """Off-policy: the accepted count up to which actors may be granted credits; None: no credits."""
+        return None
+
     @abstractmethod
     def policy_module(self) -> tuple[nn.Module, PolicySpec]:
         """The acting policy and its spec, as published to actors."""

@@ -5,13 +5,15 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import msgspec
 from torch import nn
 
 from pogrl.actor.history import HistoryLayout
+from pogrl.learner.actor_ledger import ActorLedger
 from pogrl.learner.core import LearnerCore
 from pogrl.learner.replay import ReplayBuffer
 from pogrl.learner.sac import SAC
-from pogrl.proto import PolicySpec, TrajectoryChunk
+from pogrl.proto import PolicySpec, SampleReport, TrajectoryChunk
 
 UPDATES_PER_WORK = 4  # gradient steps per call of `work`: the service drains its inbox and reports between
 
@@ -21,6 +23,8 @@ class OffPolicyLearner(LearnerCore):
 
     Pacing: `accepting` turns false while the actors are more than `max_ahead_steps` environment
     steps ahead of the updates they call for, so adding actors never changes the update-to-data ratio.
+    Each report also says up to which count that holds (`sample_limit`) and what each actor id
+    delivered (`actors`): the scheduler grants the actors credits within it (docs/scaling.md).
     """
 
     def __init__(
@@ -43,17 +47,33 @@ class OffPolicyLearner(LearnerCore):
         self.max_ahead_steps = max_ahead_steps
         self._iteration_started = time.perf_counter()
         self._last: dict[str, float] = {}
+        self.actors = ActorLedger()
 
     def policy_module(self) -> tuple[nn.Module, PolicySpec]:
         return self.algorithm.policy, self.algorithm.spec
 
-    def _steps_ahead(self) -> float:
-        """Environment steps taken beyond what the updates run so far have consumed."""
-        return self.algorithm.updates_due(self.counters.accepted_samples) / self.algorithm.config.updates_per_step
+    def _steps_ahead(self, samples: int | None = None) -> float:
+        """Environment steps taken beyond what the updates run so far have consumed (at `samples`
+        accepted; default: the count now)."""
+        samples = self.counters.accepted_samples if samples is None else samples
+        return self.algorithm.updates_due(samples) / self.algorithm.config.updates_per_step
 
     @property
     def accepting(self) -> bool:
         return self.counters.accepted_samples < self.target_samples and self._steps_ahead() <= self.max_ahead_steps
+
+    @property
+    def pacing_limit(self) -> int:
+        """The largest accepted count at which the data is at most `max_ahead_steps` ahead of the updates
+        run so far, capped at the budget: `learning_starts + max_ahead_steps + num_updates /
+        updates_per_step`, rounded as `updates_due` rounds (the estimate is corrected against it)."""
+        config, updates = self.algorithm.config, self.algorithm.num_updates
+        limit = config.learning_starts + self.max_ahead_steps + int(updates / config.updates_per_step)
+        while self._steps_ahead(limit + 1) <= self.max_ahead_steps:
+            limit += 1
+        while limit > 0 and self._steps_ahead(limit) > self.max_ahead_steps:
+            limit -= 1
+        return min(limit, self.target_samples)
 
     @property
     def done(self) -> bool:
@@ -71,9 +91,14 @@ class OffPolicyLearner(LearnerCore):
         `max_policy_lag` (None, the default: no limit). Chunks in flight when pacing stops the actors
         are still taken: they were stepped, and the updates they call for run before `done`."""
         self.admit(chunk)
+        self.actors.saw(chunk.actor_id, chunk.seq)
         lag = self.check_lag(chunk)
         self.replay.add_chunk(chunk)
         self.accept(chunk, lag)
+        self.actors.accept(chunk.actor_id, chunk.n_new)
+
+    def report(self) -> SampleReport:
+        return msgspec.structs.replace(super().report(), sample_limit=self.pacing_limit, actors=self.actors.entries())
 
     def work(self, p_partial: float, relabel_p: float | None = None) -> dict[str, float | None] | None:
         """Up to UPDATES_PER_WORK due updates; the metrics when an iteration's updates are complete."""
@@ -104,9 +129,10 @@ class OffPolicyLearner(LearnerCore):
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimiser, temperature and counters; the replay is not kept (it refills on resume)."""
-        return {"algorithm": self.algorithm.state_dict(), **self.ledger_state()}
+        return {"algorithm": self.algorithm.state_dict(), **self.ledger_state(), "actors": self.actors.state_dict()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.algorithm.load_state_dict(state["algorithm"])
         self.load_ledger_state(state)
+        self.actors.load_state_dict(state.get("actors"), self._seen)
 

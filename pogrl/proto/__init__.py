@@ -5,6 +5,9 @@ from pogrl.proto.codec import Decoder, encode
 from pogrl.proto.errors import ProtocolError, RejectReason
 from pogrl.proto.keys import Keys
 from pogrl.proto.messages import (
+    MAX_ACTORS,
+    ActorAccepted,
+    ActorCredit,
     Command,
     LearnerMetrics,
     Message,
@@ -18,8 +21,11 @@ from pogrl.proto.messages import (
 from pogrl.proto.version import PROTOCOL_MAJOR, PROTOCOL_MINOR
 
 __all__ = [
+    "MAX_ACTORS",
     "PROTOCOL_MAJOR",
     "PROTOCOL_MINOR",
+    "ActorAccepted",
+    "ActorCredit",
     "Command",
     "Decoder",
     "Keys",

@@ -18,6 +18,7 @@ from pogrl.proto.version import PROTOCOL_MAJOR
 NonNegInt = Annotated[int, msgspec.Meta(ge=0)]
 Probability = Annotated[float, msgspec.Meta(ge=0.0, le=1.0)]
 Identifier = Annotated[str, msgspec.Meta(pattern=r"^[A-Za-z0-9_.\-]{1,64}\Z")]  # \Z: "$" would allow a trailing newline
+MAX_ACTORS = 4096  # entries of a per-actor map (SampleReport.actors, MixingState.credits)
 
 
 class _Message(msgspec.Struct, frozen=True, tag_field="type", tag=True):
@@ -114,7 +115,26 @@ class TrajectoryChunk(_Message, frozen=True, omit_defaults=True):
 Phase = Literal["waiting", "training", "done"]
 
 
-class MixingState(_Message, frozen=True):
+class ActorCredit(msgspec.Struct, frozen=True):
+    """MixingState.credits[actor_id]: how many samples one actor id may step (off-policy pacing).
+
+    The actor's spent count is `accepted` plus the rows it stepped that are in no chunk below
+    `seen_below` (unsent rows and chunks still in flight); it steps only while that is below `granted`.
+    """
+
+    granted: NonNegInt  # samples this actor id may have stepped over the run (cumulative; grows)
+    accepted: NonNegInt  # samples of this actor id the learner has accepted (its last report)
+    seen_below: NonNegInt  # 1 + the highest chunk seq of this id the learner has seen (0: none yet)
+
+    def __post_init__(self) -> None:
+        if self.accepted > self.granted:
+            raise ProtocolError("schema", f"credit accepted {self.accepted} > granted {self.granted}")
+
+
+CreditMap = Annotated[dict[Identifier, ActorCredit], msgspec.Meta(max_length=MAX_ACTORS)]
+
+
+class MixingState(_Message, frozen=True, omit_defaults=True):
     """Scheduler to all: the global counters and the current mixing probability."""
 
     seq: NonNegInt  # increases with every broadcast of this scheduler
@@ -126,6 +146,8 @@ class MixingState(_Message, frozen=True):
     phase: Phase  # waiting for a learner, training, or done
     paused: bool  # when true actors do not step
     accepting: bool  # when false the learner is updating and new samples would be stale
+    credits: CreditMap | None = None  # off-policy: per live actor id, what it may step; None: no credit
+    # pacing (on-policy runs, or before the learner's first report); an actor missing from the map waits
 
 
 class PolicySpec(msgspec.Struct, frozen=True, omit_defaults=True):
@@ -150,7 +172,17 @@ class PolicyWeights(_Message, frozen=True):
     tensors: dict[str, NDArray]  # torch state_dict of the policy network, by parameter name
 
 
-class SampleReport(_Message, frozen=True):
+class ActorAccepted(msgspec.Struct, frozen=True):
+    """SampleReport.actors[actor_id]: what the learner has taken from one actor id."""
+
+    accepted: NonNegInt  # samples of this actor id accepted over the run
+    seen_below: NonNegInt  # 1 + the highest chunk seq of this id the learner has seen (0: none yet)
+
+
+ActorMap = Annotated[dict[Identifier, ActorAccepted], msgspec.Meta(max_length=MAX_ACTORS)]
+
+
+class SampleReport(_Message, frozen=True, omit_defaults=True):
     """Learner to scheduler (and anyone listening): what the learner accepted."""
 
     learner_id: Identifier
@@ -163,10 +195,16 @@ class SampleReport(_Message, frozen=True):
     return_last40: float | None  # mean return of the last 40 completed episodes
     dropped: dict[str, NonNegInt]  # rejected chunks by reason
     duplicates: NonNegInt
+    sample_limit: NonNegInt | None = None  # off-policy: the accepted count the update-to-data rule allows
+    # now (never above the budget); the scheduler grants credits up to it. None: no credit pacing
+    actors: ActorMap = {}  # off-policy: per actor id, its accepted samples and the chunks seen
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check_finite("return_last40", self.return_last40)
+        by_actor = sum(entry.accepted for entry in self.actors.values())
+        if by_actor > self.accepted_samples:
+            raise ProtocolError("schema", f"actors accepted {by_actor} > accepted_samples {self.accepted_samples}")
 
 
 CommandName = Literal["pause", "resume", "checkpoint", "stop", "set_schedule"]

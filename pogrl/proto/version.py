@@ -1,5 +1,6 @@
 """Protocol version. A receiver rejects any message whose major version differs from its own."""
 
 PROTOCOL_MAJOR = 1
-PROTOCOL_MINOR = 2  # 1: PolicySpec.lstm_hidden, TrajectoryChunk.policy_state, kind squashed_gaussian;
-# 2: PolicySpec.obs_norm, PolicySpec.critic_full
+PROTOCOL_MINOR = 3  # 1: PolicySpec.lstm_hidden, TrajectoryChunk.policy_state, kind squashed_gaussian;
+# 2: PolicySpec.obs_norm, PolicySpec.critic_full;
+# 3: SampleReport.sample_limit and .actors, MixingState.credits (off-policy credit pacing)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 from typing import Any
 
 from pogrl.proto import PROTOCOL_MAJOR, MixingState, SampleReport
 from pogrl.proto.messages import Phase
+from pogrl.scheduler.credits import CreditBook
 from pogrl.scheduler.schedules import Schedule, schedule_from_dict, schedule_to_dict
 
 STATE_FORMAT = 1
@@ -26,11 +28,12 @@ class SchedulerState:
 class SchedulerCore:
     """Pure logic, no bus: feed it reports and commands, read the state to broadcast."""
 
-    def __init__(self, run_id: str, target_samples: int, schedule: Schedule) -> None:
+    def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1) -> None:
         self.run_id = run_id
         self.target_samples = target_samples
         self.schedule = schedule
         self.state = SchedulerState()
+        self.credits = CreditBook(credit_quantum, target_samples)  # off-policy pacing; idle until a report says
         self._seq = 0
         self._pending: tuple[int, Schedule] | None = None  # (iteration it was asked at, schedule)
         self._restored = False  # state from a file: the next report is taken even if it is behind it
@@ -39,16 +42,20 @@ class SchedulerCore:
         """Take `schedule` from the learner's next iteration on (the batch in progress keeps its own)."""
         self._pending = (self.state.iteration, schedule)
 
-    def on_report(self, report: SampleReport) -> bool:
+    def on_report(self, report: SampleReport, now: float | None = None) -> bool:
         """Take a learner report; True when the broadcast state changed.
 
         The counter only moves forward: a late or reordered report never lowers it. The one exception
         is the first report after `load_state_dict`: the learner's count is the truth, and a learner
         resumed from an older checkpoint than the scheduler's saved state restarts the count there.
+        Credits (off-policy) follow every report: see CreditBook.on_report.
         """
+        now = time.monotonic() if now is None else now
+        credits = self.credits.on_report(report.accepted_samples, report.sample_limit, report.actors, now)
+        credits |= self.credits.allocate(now)
         behind = (report.accepted_samples, report.iteration) < (self.state.global_samples, self.state.iteration)
         if behind and not self._restored:
-            return False
+            return credits
         self._restored = False
         new = replace(
             self.state,
@@ -64,7 +71,19 @@ class SchedulerCore:
         if self._pending is not None and new.iteration > self._pending[0]:
             self.schedule, self._pending = self._pending[1], None
             changed = True
-        return changed
+        return changed or credits
+
+    def set_actor_alive(self, actor_id: str, alive: bool, now: float | None = None) -> bool:
+        """Membership (an actor's liveliness token came or went); True when the broadcast changed."""
+        now = time.monotonic() if now is None else now
+        was = actor_id in self.credits.accounts and self.credits.accounts[actor_id].live
+        self.credits.set_live(actor_id, alive, now)
+        changed = self.credits.allocate(now)
+        return changed or (self.credits.active and was != alive)
+
+    def tick(self, now: float | None = None) -> bool:
+        """Timers: reclaim the credit of actors gone long enough, split around stalled ones."""
+        return self.credits.allocate(time.monotonic() if now is None else now)
 
     def set_paused(self, paused: bool) -> bool:
         changed = paused != self.state.paused
@@ -89,10 +108,12 @@ class SchedulerCore:
             phase=phase,
             paused=self.state.paused,
             accepting=self.state.accepting,
+            credits=self.credits.entries() if self.credits.active else None,
         )
 
     def state_dict(self) -> dict[str, Any]:
-        """What a restarted scheduler needs to go on: the counters, pause, schedule and broadcast seq.
+        """What a restarted scheduler needs to go on: the counters, pause, schedule, broadcast seq and
+        the actors' credit grants.
 
         Whether a learner is alive, accepting or done is not kept: the next report says.
         """
@@ -107,6 +128,7 @@ class SchedulerCore:
             "seq": self._seq,
             "schedule": schedule_to_dict(self.schedule),
             "pending": None if self._pending is None else [self._pending[0], schedule_to_dict(self._pending[1])],
+            "credits": self.credits.state_dict(),
         }
 
     def load_state_dict(self, data: dict[str, Any]) -> None:
@@ -120,4 +142,6 @@ class SchedulerCore:
         self._seq = int(data["seq"])
         self.state = SchedulerState(global_samples=int(data["global_samples"]), iteration=int(data["iteration"]),
                                     policy_version=int(data["policy_version"]), paused=bool(data["paused"]))
+        if "credits" in data:  # absent in files written before credit pacing
+            self.credits.load_state_dict(data["credits"], time.monotonic())
         self._restored = True

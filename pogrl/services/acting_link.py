@@ -1,7 +1,8 @@
 """What every acting process (simulated actors, robots) shares: its link to the run.
 
 Weights by broadcast and by query (late joiners, lost broadcasts), MixingState, stop commands,
-liveliness of learner and scheduler, and the rejection log of everything it decodes.
+liveliness of learner and scheduler, the chunks it publishes and the credit they spend (off-policy),
+and the rejection log of everything it decodes.
 """
 
 from __future__ import annotations
@@ -9,8 +10,19 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 
+from pogrl.actor.credit import CreditLedger
 from pogrl.actor.policy import AnyActingPolicy, make_acting_policy
-from pogrl.proto import Command, Decoder, Keys, MixingState, PolicyWeights, ProtocolError
+from pogrl.proto import (
+    ActorCredit,
+    Command,
+    Decoder,
+    Keys,
+    MixingState,
+    PolicyWeights,
+    ProtocolError,
+    TrajectoryChunk,
+    encode,
+)
 from pogrl.services.bus import Bus, Subscription
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog
@@ -19,7 +31,7 @@ WEIGHTS_QUERY_TIMEOUT_S = 2.0
 
 
 class ActingLink:
-    """`poll` once per loop turn; act only while `can_act`, with `policy` and `p_partial`."""
+    """`poll` once per loop turn; act only while `can_act`, with `policy` and `p_partial`; `send` chunks."""
 
     def __init__(self, bus: Bus, config: RunConfig, process_id: str, seed: int, label: str) -> None:
         self.bus, self.config, self.process_id, self.seed = bus, config, process_id, seed
@@ -32,6 +44,8 @@ class ActingLink:
         self._alive: dict[str, set[str]] = {"learner": set(), "scheduler": set()}  # liveliness keys by role
         self._alive_lock = threading.Lock()
         self._subscriptions: tuple[Subscription, Subscription, Subscription] | None = None
+        self.ledger = CreditLedger()
+        self._chunk_key = self.keys.chunk(process_id)
 
     def open(self, wake: threading.Event) -> None:
         """Subscribe, announce this process, watch learner and scheduler, and fetch the current weights."""
@@ -97,13 +111,42 @@ class ActingLink:
             self._query_weights()  # the broadcast was lost or is late
         return True
 
-    def can_act(self) -> bool:
+    def send(self, chunks: list[TrajectoryChunk]) -> None:
+        """Publish chunks (reliably) and count them as spent credit until the learner has seen them."""
+        for chunk in chunks:
+            self.bus.publish(self._chunk_key, encode(chunk), reliable=True)
+            self.ledger.sent(chunk)
+
+    def can_act(self, stepped: int = 0) -> bool:
+        """Whether to take the next step; `stepped`: rows this process has stepped so far (credit pacing)."""
         state, policy = self.mixing, self.policy
         if state is None or policy is None:
             return False
         current = self.config.off_policy or policy.version == state.policy_version  # SAC acts on any version
         return (state.phase == "training" and not state.paused and state.accepting and current
-                and self.alive("learner") and self.alive("scheduler"))
+                and self._within_credit(stepped) and self.alive("learner") and self.alive("scheduler"))
+
+    @property
+    def credit(self) -> ActorCredit | None:
+        """This actor's credit line, when the run is paced by credits and the scheduler has granted it one."""
+        credits = None if self.mixing is None else self.mixing.credits
+        return None if credits is None else credits.get(self.process_id)
+
+    def _within_credit(self, stepped: int) -> bool:
+        """Off-policy: only while the grant is not spent (no line yet: wait). On-policy, or a scheduler
+        that sends no credits (older ones): no credit limit, the `accepting` flag alone paces."""
+        assert self.mixing is not None
+        if not self.config.off_policy or self.mixing.credits is None:
+            return True
+        credit = self.credit
+        return credit is not None and self.ledger.allows(credit, stepped)
+
+    def credit_counters(self, stepped: int) -> dict[str, float]:
+        """For Stats: this actor's grant and what it has spent of it (empty without a credit line)."""
+        credit = self.credit
+        if credit is None:
+            return {}
+        return {"credit/granted": float(credit.granted), "credit/spent": float(self.ledger.spent(credit, stepped))}
 
     @property
     def p_partial(self) -> float:

@@ -9,7 +9,7 @@ import time
 import torch
 
 from pogrl.actor.core import ActorCore, ActorSettings
-from pogrl.proto import Keys, encode
+from pogrl.proto import Keys
 from pogrl.services.acting_link import ActingLink
 from pogrl.services.bus import Bus
 from pogrl.services.settings import RunConfig
@@ -57,26 +57,26 @@ class ActorService:
         link = self.link
         stats = StatsPublisher(self.bus, self.keys, "actor", self.process_id, self.config.stats_interval_s)
         link.open(wake)
-        chunk_key = self.keys.chunk(self.process_id)
         try:
             while not stop.is_set() and link.poll(stop):
-                if not link.can_act():
-                    for chunk in self.core.flush():
-                        self.bus.publish(chunk_key, encode(chunk), reliable=True)
-                    stats.maybe_publish(self._version(), self.core.env_steps, link.rejection_counters())
+                if not link.can_act(self.core.env_steps):
+                    link.send(self.core.flush())  # rows stepped are delivered while the actor waits
+                    stats.maybe_publish(self._version(), self.core.env_steps, self._counters())
                     wake.wait(IDLE_WAIT_S)
                     wake.clear()
                     continue
                 assert link.policy is not None
                 started = time.perf_counter()
-                for chunk in self.core.step(link.policy, link.p_partial):
-                    self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                link.send(self.core.step(link.policy, link.p_partial))
                 if self.slowdown > 1.0:
                     stop.wait((self.slowdown - 1.0) * (time.perf_counter() - started))
-                stats.maybe_publish(link.policy.version, self.core.env_steps, link.rejection_counters())
+                stats.maybe_publish(link.policy.version, self.core.env_steps, self._counters())
         finally:
-            stats.maybe_publish(self._version(), self.core.env_steps, link.rejection_counters(), force=True)
+            stats.maybe_publish(self._version(), self.core.env_steps, self._counters(), force=True)
             self.core.close()
+
+    def _counters(self) -> dict[str, float]:
+        return {**self.link.rejection_counters(), **self.link.credit_counters(self.core.env_steps)}
 
     def _version(self) -> int:
         return 0 if self.link.policy is None else self.link.policy.version

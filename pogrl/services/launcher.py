@@ -21,7 +21,7 @@ from pogrl.services.processes import ProcessGroup
 from pogrl.services.progress import Progress
 from pogrl.services.scheduler_service import SchedulerService
 from pogrl.services.settings import BusSettings, RunConfig, dump_config, load_config
-from pogrl.services.supervisor import ActorSupervisor
+from pogrl.services.supervisor import ActorSupervisor, ServiceSupervisor
 from pogrl.services.zenoh_bus import connect_when_ready
 
 CONFIG_FILE = "config.yaml"
@@ -133,7 +133,10 @@ def train_processes(
         try:
             watch = Watch(bus, keys)
             resuming = ["--resume"] if resume else []
-            group.start("scheduler", ["scheduler", *common, "--run-dir", str(run_dir), *resuming])
+            scheduler = ServiceSupervisor(  # a restarted scheduler goes on from its state file
+                group, "scheduler", lambda restart: ["scheduler", *common, "--run-dir", str(run_dir),
+                                                     *(["--resume"] if restart or resume else [])])
+            scheduler.start()
             if api_port is not None:
                 group.start("api", ["api", *common, "--api-port", str(api_port)])
             group.start("learner", ["learner", *common, "--run-dir", str(run_dir), *resuming])
@@ -144,9 +147,12 @@ def train_processes(
             while not watch.done:
                 watch.poll(POLL_S)
                 bar.update(watch.mixing, watch.report)
-                dead = [c.name for c in group.exited() if c.name in ("router", "scheduler", "learner")]
+                dead = [c.name for c in group.exited() if c.name in ("router", "learner")]
                 if dead:
                     raise RunFailedError(f"{', '.join(dead)} exited early; see {group.log_dir}")
+                scheduler.poll()
+                if scheduler.down:
+                    raise RunFailedError(f"the scheduler crashed past its restart budget; see {group.log_dir}")
                 actors.poll()
                 if actors.all_down:
                     raise RunFailedError(f"every actor crashed past its restart budget; see {group.log_dir}")

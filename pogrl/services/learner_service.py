@@ -46,6 +46,7 @@ from pogrl.services.worker import RejectionLog, StatsPublisher
 
 log = logging.getLogger("pogrl")
 REPORT_INTERVAL_S = 0.1
+LIMIT_REPORT_GAP_S = 0.02  # off-policy: a moved pacing limit (updates ran) is reported at most this often
 CONFIG_HISTORY_FILE = "config_history.jsonl"
 
 _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
@@ -103,6 +104,7 @@ class LearnerService:
         self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
         self._last_replay_checkpoint = self.core.counters.iteration
         self.finished = threading.Event()
+        self._reported_limit: int | None = None
 
     @property
     def checkpoint_path(self) -> Path | None:
@@ -172,7 +174,8 @@ class LearnerService:
         was_accepting = self.core.accepting
         while not stop.is_set():
             if not self.core.has_work:
-                wake.wait(REPORT_INTERVAL_S)
+                limit_pending = self.core.pacing_limit != self._reported_limit
+                wake.wait(LIMIT_REPORT_GAP_S if limit_pending else REPORT_INTERVAL_S)
             wake.clear()
             before = self.core.counters.accepted_samples
             for sample in chunks.inbox.drain():
@@ -208,8 +211,10 @@ class LearnerService:
                     self._report()  # not accepting: actors stop while the batch trains
                 self._work()
             was_accepting = self.core.accepting
-            if (self.core.counters.accepted_samples != before or accepting != was_accepting
-                    or time.monotonic() - last_report > 1.0):
+            since = time.monotonic() - last_report
+            limit_moved = self.core.pacing_limit != self._reported_limit and since >= LIMIT_REPORT_GAP_S  # credits
+            if (self.core.counters.accepted_samples != before or accepting != was_accepting or limit_moved
+                    or since > 1.0):
                 self._report()
                 last_report = time.monotonic()
             if self.core.done and not self.finished.is_set():
@@ -232,7 +237,9 @@ class LearnerService:
                 handle.write(json.dumps(record, sort_keys=True) + "\n")
 
     def _report(self) -> None:
-        self.bus.publish(self.keys.report, encode(self.core.report()), reliable=True)
+        report = self.core.report()
+        self._reported_limit = report.sample_limit
+        self.bus.publish(self.keys.report, encode(report), reliable=True)
 
     def _work(self) -> None:
         relabel_p = None

@@ -19,7 +19,7 @@ from pogrl.actor.robot.config import RobotConfig
 from pogrl.actor.robot.core import RobotActorCore
 from pogrl.actor.robot.driver import RobotDriver
 from pogrl.actor.robot.pacer import Clock, Pacer
-from pogrl.proto import Keys, encode
+from pogrl.proto import Keys
 from pogrl.services.acting_link import ActingLink
 from pogrl.services.actor_service import actor_seed, incarnation_base
 from pogrl.services.bus import Bus
@@ -48,6 +48,7 @@ class RobotService:
         counters = self.pacer.timing.counters(self.pacer.period_s)
         counters["robot/episodes"] = float(self.core.episodes_done)
         counters.update(self.link.rejection_counters())
+        counters.update(self.link.credit_counters(self.core.env_steps))
         return counters
 
     def summary(self) -> dict[str, Any]:
@@ -60,13 +61,11 @@ class RobotService:
         actor_id = self.robot.actor_id
         stats = StatsPublisher(self.bus, self.keys, "actor", actor_id, self.config.stats_interval_s)
         link.open(wake)
-        chunk_key = self.keys.chunk(actor_id)
         missed_reported = 0
         try:
             while not stop.is_set() and link.poll(stop):
-                if not link.can_act():
-                    for chunk in self.core.flush():
-                        self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                if not link.can_act(self.core.env_steps):
+                    link.send(self.core.flush())
                     wake.wait(IDLE_WAIT_S)
                     wake.clear()
                     self.pacer.restart()
@@ -76,8 +75,7 @@ class RobotService:
                 if self.core.needs_reset:
                     self.core.begin_episode(p_partial)
                     self.pacer.restart()
-                for chunk in self.core.step(link.policy, p_partial):
-                    self.bus.publish(chunk_key, encode(chunk), reliable=True)
+                link.send(self.core.step(link.policy, p_partial))
                 stats.maybe_publish(link.policy.version, self.core.env_steps, self.counters())
                 self.pacer.tick()
                 missed = self.pacer.timing.missed

@@ -17,7 +17,30 @@ from pogrl.services.worker import RejectionLog, StatsPublisher
 
 log = logging.getLogger("pogrl")
 SAVE_INTERVAL_S = 0.2  # counters alone are rewritten at most this often (commands and schedule switches at once)
-_OPERATOR_STATE = ("paused", "schedule", "pending")  # saved as soon as they change
+_OPERATOR_STATE = ("paused", "schedule", "pending")  # saved as soon as they change (and credit grants)
+
+
+def _grants(state: dict[str, Any]) -> dict[str, int]:
+    """Each actor id's cumulative grant in a state dict (none in files written before credit pacing)."""
+    return {actor: line[0] for actor, line in state.get("credits", {}).get("accounts", {}).items()}
+
+
+class Membership:
+    """Actors' liveliness changes, taken on Zenoh's thread and handed to the service's own."""
+
+    def __init__(self, wake: threading.Event) -> None:
+        self._events: list[tuple[str, bool]] = []
+        self._lock, self._wake = threading.Lock(), wake
+
+    def on_change(self, key: str, alive: bool) -> None:
+        with self._lock:
+            self._events.append((key, alive))
+        self._wake.set()
+
+    def drain(self) -> list[tuple[str, bool]]:
+        with self._lock:
+            events, self._events = self._events, []
+        return events
 
 
 class SchedulerService:
@@ -30,7 +53,12 @@ class SchedulerService:
         self.config = config
         self.process_id = process_id
         self.keys = Keys(config.run_id)
-        self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule())
+        self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule(),
+                                  credit_quantum=config.envs_per_actor)
+        if config.off_policy and config.sac_max_ahead_steps < 2 * config.actors * config.envs_per_actor:
+            log.warning("sac_max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "
+                        "environments): actors will often wait for credit", config.sac_max_ahead_steps,
+                        config.actors, config.envs_per_actor)
         self.rejections = RejectionLog("scheduler")
         self.state_path = run_dir / SCHEDULER_STATE_FILE if run_dir else None
         self._reports, self._commands = Decoder(SampleReport), Decoder(Command)
@@ -53,11 +81,13 @@ class SchedulerService:
     def save(self, force: bool = False) -> None:
         """Write the state file when it changed: at once for a pause or a schedule, at most every
         SAVE_INTERVAL_S for the counters alone (unless forced). What a crash loses of the counters, the
-        learner's next report brings back; what an operator asked for is never lost."""
+        learner's next report brings back; what an operator asked for is never lost, and neither is a
+        credit grant (`run` saves before it broadcasts one)."""
         if self.state_path is None:
             return
         state, saved = self.core.state_dict(), self._saved or {}
-        if not force and all(state[k] == saved.get(k) for k in _OPERATOR_STATE):
+        urgent = any(state[k] != saved.get(k) for k in _OPERATOR_STATE) or _grants(state) != _grants(saved)
+        if not force and not urgent:
             if time.monotonic() - self._saved_at < SAVE_INTERVAL_S:
                 return
             if all(state[k] == saved.get(k) for k in state if k != "seq"):
@@ -72,13 +102,17 @@ class SchedulerService:
         commands = self.bus.subscribe(self.keys.command, wake=wake)
         stats = StatsPublisher(self.bus, self.keys, "scheduler", self.process_id, self.config.stats_interval_s)
         self.bus.token(self.keys.alive("scheduler", self.process_id))
+        membership = Membership(wake)
+        watch = self.bus.watch_alive(self.keys.all_alive("actor"), membership.on_change)
         last_broadcast = 0.0
         try:
             while not stop.is_set():
                 wake.wait(self.config.mixing_interval_s)
                 wake.clear()
-                changed = self._take_reports(reports)
+                changed = self._take_membership(membership)
+                changed |= self._take_reports(reports)
                 changed |= self._take_commands(commands, stop)
+                changed |= self.core.tick()
                 now = time.monotonic()
                 if changed or now - last_broadcast >= self.config.mixing_interval_s:
                     message = self.core.mixing_state()
@@ -86,9 +120,27 @@ class SchedulerService:
                     self.bus.publish(self.keys.mixing, encode(message))
                     last_broadcast = now
                 stats.maybe_publish(self.core.state.policy_version, self.core.state.global_samples,
-                                    {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()})
+                                    self._counters())
         finally:
+            watch.close()
             self.save(force=True)
+
+    def _counters(self) -> dict[str, float]:
+        counters = {f"rejected/{k}": float(v) for k, v in self.rejections.counts.items()}
+        book = self.core.credits
+        if book.active:
+            counters.update({"credit/window": float(book.window), "credit/outstanding": float(book.outstanding)})
+        return counters
+
+    def _take_membership(self, membership: Membership) -> bool:
+        changed = False
+        for key, alive in membership.drain():
+            try:
+                _, actor_id = Keys.parse_alive(key)
+            except ValueError:
+                continue
+            changed |= self.core.set_actor_alive(actor_id, alive)
+        return changed
 
     def _take_reports(self, reports: Subscription) -> bool:
         changed = False

@@ -76,7 +76,7 @@ class RunConfig(_Frozen):
     trpo: TRPOConfig = TRPOConfig()
     sac: SACConfig = SACConfig()
     sac_iteration_updates: int = Field(1000, ge=1)  # SAC: updates per learner iteration (a weights broadcast)
-    sac_max_ahead_steps: int = Field(1000, ge=0)  # SAC: actors pause this many env steps ahead of the updates
+    sac_max_ahead_steps: int = Field(1000, ge=1)  # SAC: the data's most env steps ahead of the updates (credits)
     max_policy_lag: int | None = Field(None, ge=0)  # versions a sample's acting policy may be behind the
     # learner's; older samples are dropped (reason policy_lag). None: 0 on-policy (a batch is of one
     # version), no limit for SAC (the replay is off-policy by design). Above 0 only for PPO, PPO-LSTM

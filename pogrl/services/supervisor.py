@@ -1,4 +1,4 @@
-"""Restarts crashed actors with bounded, growing backoff and a restart budget."""
+"""Restarts crashed actors (and the scheduler) with bounded, growing backoff and a restart budget."""
 
 from __future__ import annotations
 
@@ -14,9 +14,13 @@ log = logging.getLogger("pogrl")
 
 @dataclass(frozen=True)
 class RestartPolicy:
-    max_restarts: int = 5  # per actor; past it the actor stays down
+    max_restarts: int = 5  # per process; past it the process stays down
     backoff_s: float = 0.5  # wait before the first restart, doubled each time
     max_backoff_s: float = 30.0
+
+    def delay(self, done: int) -> float:
+        """Seconds to wait before restart number `done + 1`."""
+        return min(self.max_backoff_s, self.backoff_s * 2**done)
 
 
 @dataclass
@@ -45,7 +49,7 @@ class ActorSupervisor:
             done = self.restarts.get(index, 0)
             if done >= self.policy.max_restarts:
                 continue
-            delay = min(self.policy.max_backoff_s, self.policy.backoff_s * 2**done)
+            delay = self.policy.delay(done)
             log.warning("actor-%d exited with %s; restart %d in %.1f s", index, code, done + 1, delay)
             self._due[index] = now + delay
         for index, at in list(self._due.items()):
@@ -61,3 +65,43 @@ class ActorSupervisor:
         return bool(self._children) and not self._due and all(
             c.process.poll() is not None and self.restarts.get(i, 0) >= self.policy.max_restarts
             for i, c in self._children.items())
+
+
+@dataclass
+class ServiceSupervisor:
+    """Keeps one service (the scheduler) running: when it exits it is started again, with
+    `args(restart)`, after the same growing backoff and within the same budget as actors."""
+
+    group: ProcessGroup
+    name: str
+    args: Callable[[int], list[str]]  # restart number -> CLI arguments
+    policy: RestartPolicy = RestartPolicy()
+    restarts: int = 0
+    _due: float | None = None
+    _child: Child | None = None
+
+    def start(self) -> None:
+        self._child = self.group.start(self.name, self.args(0))
+
+    def poll(self) -> None:
+        """Schedule a restart when the service exited, and start it once its backoff has passed."""
+        child = self._child
+        if child is None or child.process.poll() is None or self.restarts >= self.policy.max_restarts:
+            return
+        now = time.monotonic()
+        if self._due is None:
+            delay = self.policy.delay(self.restarts)
+            log.warning("%s exited with %s; restart %d in %.1f s", self.name, child.process.returncode,
+                        self.restarts + 1, delay)
+            self._due = now + delay
+        if now >= self._due:
+            self._due = None
+            self.restarts += 1
+            self._child = self.group.replace(child, self.args(self.restarts))
+
+    @property
+    def down(self) -> bool:
+        """The service has exited and will not be restarted."""
+        child = self._child
+        return (child is not None and child.process.poll() is not None and self._due is None
+                and self.restarts >= self.policy.max_restarts)

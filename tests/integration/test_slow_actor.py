@@ -1,5 +1,7 @@
 """One actor ten times slower than the others (`pogrl actor --slowdown 10`, real processes over real
-Zenoh): SAC keeps its update-to-data ratio, on-policy learners accept nothing over `max_policy_lag`."""
+Zenoh): SAC keeps its update-to-data ratio and, paced by the scheduler's credits, never lets the data
+run more than `sac_max_ahead_steps` (plus less than one step at the budget's end) ahead of the updates,
+with one actor or three; on-policy learners accept nothing over `max_policy_lag`."""
 
 from __future__ import annotations
 
@@ -11,9 +13,10 @@ from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
-from pogrl.proto import Decoder, Keys, TrajectoryChunk
+from pogrl.proto import Decoder, Keys, SampleReport, TrajectoryChunk
 from pogrl.services.bus import Subscription
 from pogrl.services.settings import BusSettings
 from pogrl.services.zenoh_bus import connect_when_ready
@@ -22,7 +25,6 @@ from tests.integration.test_hostile_input import free_port
 
 ACTORS, ENVS, CHUNK_ROWS = 3, 2, 16
 SLOW = "actor-2"
-LATENCY_STEPS = 100  # steps an environment may take while "stop" travels learner -> scheduler -> actor
 SAC: dict[str, Any] = {
     "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "steps": 1000, "sac_iteration_updates": 200,
     "sac_max_ahead_steps": 100, "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": 200}}
@@ -46,12 +48,25 @@ class ChunkLog:
             self.versions[chunk.actor_id].add(chunk.policy_version)
 
 
-def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[list[dict[str, Any]], dict[str, Any],
-                                                                             ChunkLog]:
+class ReportLog:
+    """Every SampleReport: (accepted_samples, sample_limit), one instant of the learner each."""
+
+    def __init__(self, subscription: Subscription, run_id: str) -> None:
+        self.subscription, self.run_id = subscription, run_id
+        self.reports: list[tuple[int, int | None]] = []
+
+    def drain(self) -> None:
+        for sample in self.subscription.inbox.drain():
+            report = Decoder(SampleReport).decode(sample.payload, self.run_id)
+            self.reports.append((report.accepted_samples, report.sample_limit))
+
+
+def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any], actors: int = ACTORS) -> tuple[
+        list[dict[str, Any]], dict[str, Any], ChunkLog, ReportLog]:
     run_id = f"slow-{settings['algo']}"
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     config = tmp_path / "run.yaml"
-    config.write_text(yaml.safe_dump({"run_id": run_id, "actors": ACTORS, "envs_per_actor": ENVS,
+    config.write_text(yaml.safe_dump({"run_id": run_id, "actors": actors, "envs_per_actor": ENVS,
                                       "chunk_rows": CHUNK_ROWS, "mixing_interval_s": 0.2, **settings}))
     run_dir = tmp_path / "run"
     common = ["--config", str(config), "--connect", endpoint]
@@ -59,10 +74,11 @@ def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[lis
                               stderr=subprocess.DEVNULL)]
     bus = connect_when_ready(BusSettings(mode="client", connect=[endpoint]), lambda: procs[0].poll() is None)
     log = ChunkLog(bus.subscribe(Keys(run_id).all_chunks), run_id)
+    reports = ReportLog(bus.subscribe(Keys(run_id).report), run_id)
     try:
         roles = [["scheduler"], ["learner", "--run-dir", str(run_dir)]]
         roles += [["actor", "--index", str(i), *(["--slowdown", "10"] if f"actor-{i}" == SLOW else [])]
-                  for i in range(ACTORS)]
+                  for i in range(actors)]
         for args in roles:
             procs.append(subprocess.Popen(pogrl_command(*args, *common), stdout=subprocess.DEVNULL,
                                           stderr=subprocess.DEVNULL))
@@ -70,6 +86,7 @@ def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[lis
 
         def finished() -> bool:
             log.drain()
+            reports.drain()
             return summary.exists()
 
         started = time.monotonic()
@@ -80,38 +97,52 @@ def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any]) -> tuple[lis
               "s later")
         assert all(p.poll() is None or p.returncode == 0 for p in procs)
         records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
-        print(f"injected: {SLOW} with --slowdown 10; observed samples per actor {dict(sorted(log.samples.items()))}")
-        return records, json.loads(summary.read_text()), log
+        names = [f"actor-{i}" for i in range(actors)]
+        slow = f"{SLOW} of {actors} actors with --slowdown 10" if SLOW in names else f"{actors} actor(s), none slowed"
+        print(f"injected: {slow}; observed samples per actor {dict(sorted(log.samples.items()))}")
+        return records, json.loads(summary.read_text()), log, reports
     finally:
         bus.close()
         stop_all(procs)
 
 
-def assert_much_slower(log: ChunkLog) -> None:
+def assert_much_slower(log: ChunkLog, factor: int) -> None:
+    """The slow actor contributed less than 1/factor of any fast one's samples."""
     fast = [n for actor, n in log.samples.items() if actor != SLOW]
     assert len(fast) == ACTORS - 1
-    assert 0 < log.samples[SLOW] * 4 < min(fast)  # about a tenth of a fast actor's share (pauses hit all alike)
+    assert 0 < log.samples[SLOW] * factor < min(fast)
 
 
-def test_sac_keeps_its_update_to_data_ratio_with_a_slow_actor(tmp_path: Path) -> None:
-    records, summary, log = run_with_a_slow_actor(tmp_path, SAC)
+@pytest.mark.parametrize("actors", [pytest.param(1, marks=pytest.mark.slow), ACTORS])  # 1: for comparison
+def test_sac_keeps_its_update_to_data_ratio_with_a_slow_actor(tmp_path: Path, actors: int) -> None:
+    records, summary, log, reports = run_with_a_slow_actor(tmp_path, SAC, actors)
     starts, max_ahead = SAC["sac"]["learning_starts"], SAC["sac_max_ahead_steps"]
-    in_flight = ACTORS * ENVS * (CHUNK_ROWS + LATENCY_STEPS)  # stepped before the actors heard "stop"
+    bound = max_ahead + ENVS - 1  # credits: the window, plus less than one step at the budget's end; not K
     ahead = [r["global_samples"] - starts - r["updates"] for r in records]  # updates_per_step 1
-    print(f"observed: env steps ahead of the updates at each iteration {ahead} (bound {max_ahead} + {in_flight} "
-          f"in flight); final {summary['global_samples']} samples, {records[-1]['updates']} updates")
-    assert_much_slower(log)
-    assert all(0 <= a <= max_ahead + in_flight for a in ahead)  # never ahead of the data; behind by a bound
+    # every report is one instant: sample_limit = learning_starts + max_ahead + updates while below the budget
+    paced = [(accepted, limit) for accepted, limit in reports.reports if limit is not None and limit < SAC["steps"]]
+    ahead_at_reports = [accepted - (limit - max_ahead) for accepted, limit in paced]
+    past_limit = max(accepted - limit for accepted, limit in reports.reports if limit is not None)
+    print(f"observed: env steps ahead of the updates at each iteration {ahead}; over {len(paced)} reports at most "
+          f"{max(ahead_at_reports)} ahead and {past_limit} past the sample limit (bound {bound}, for any number of "
+          f"actors; without credits it was {max_ahead} + {actors * ENVS} x (chunk_rows + round-trip steps)); final "
+          f"{summary['global_samples']} samples, {records[-1]['updates']} updates")
+    if actors > 1:  # SAC here is learner-bound: the fast actors wait for credit while the slow one spends its
+        assert_much_slower(log, 2)  # share, so it contributes more than a tenth (about a quarter of a fast one)
+    assert all(0 <= a <= bound for a in ahead)  # never ahead of the data; behind by at most the bound
+    assert paced
+    assert max(ahead_at_reports) <= bound
+    assert past_limit <= ENVS - 1
     assert records[-1]["updates"] == math.floor(summary["global_samples"] - starts)  # exactly 1 per step in all
     assert summary["global_samples"] == sum(log.samples.values())  # every sample sent was accepted, once
 
 
 def test_on_policy_accepts_nothing_over_max_policy_lag_with_a_slow_actor(tmp_path: Path) -> None:
-    records, summary, log = run_with_a_slow_actor(tmp_path, PPO)
+    records, summary, log, _ = run_with_a_slow_actor(tmp_path, PPO)
     lags = [(r["policy_lag/mean"], r["policy_lag/max"]) for r in records]
     print(f"observed: policy lag (mean, max) per iteration {lags}; dropped {summary['dropped']}; versions acted "
           f"by {SLOW}: {sorted(log.versions[SLOW])}")
-    assert_much_slower(log)
+    assert_much_slower(log, 4)  # about a tenth of a fast actor's share (pauses hit all alike)
     assert all(r["policy_lag/max"] <= PPO["max_policy_lag"] for r in records)
     assert sum(r["batch_samples"] for r in records) == summary["global_samples"]  # accepted means trained
     assert summary["global_samples"] <= sum(log.samples.values())  # the rest was dropped, and counted

@@ -6,11 +6,7 @@ payload must be counted and dropped, never crash a service.
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import msgpack
@@ -30,21 +26,9 @@ from pogrl.proto import (
     TrajectoryChunk,
     encode,
 )
+from tests.proto.golden_loader import load_golden
 
-
-def _load_golden() -> ModuleType:
-    name = "pogrl_proto_golden"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "golden" / "make_golden.py")
-        assert spec is not None
-        assert spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-G = _load_golden()
+G = load_golden()
 
 SEEDS: dict[type, Message] = {
     TrajectoryChunk: G.chunk(),
@@ -55,6 +39,12 @@ SEEDS: dict[type, Message] = {
     Stats: G.stats(),
 }
 CHANNELS = list(SEEDS)
+# valid encodings to mutate: every channel's, plus the off-policy credit fields (nested maps)
+MUTATED: dict[str, Message] = {
+    **{t.__name__: m for t, m in SEEDS.items()},
+    "MixingState-credits": G.mixing_state_with_credits(),
+    "SampleReport-actors": G.sample_report_with_actors(),
+}
 FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
 
 
@@ -126,19 +116,21 @@ def test_arbitrary_bytes(message_type: type, payload: bytes) -> None:
     check(message_type, payload)
 
 
-@pytest.mark.parametrize("message_type", CHANNELS, ids=lambda t: t.__name__)
+@pytest.mark.parametrize("seed", list(MUTATED))
 @FUZZ
 @given(mutation=mutations)
-def test_mutated_valid_encodings(message_type: type, mutation: tuple[Any, Any, Any]) -> None:
-    check(message_type, _mutate(encode(SEEDS[message_type]), *mutation))
+def test_mutated_valid_encodings(seed: str, mutation: tuple[Any, Any, Any]) -> None:
+    message = MUTATED[seed]
+    check(type(message), _mutate(encode(message), *mutation))
 
 
-@pytest.mark.parametrize("message_type", CHANNELS, ids=lambda t: t.__name__)
+@pytest.mark.parametrize("seed", list(MUTATED))
 @FUZZ
 @given(data=st.data())
-def test_field_substitutions(message_type: type, data: st.DataObject) -> None:
+def test_field_substitutions(seed: str, data: st.DataObject) -> None:
     """Valid maps with one to three fields replaced (arrays by array-like maps): reaches the checks."""
-    raw = msgpack.unpackb(encode(SEEDS[message_type]))
+    message = MUTATED[seed]
+    raw = msgpack.unpackb(encode(message))
     names = sorted(raw)
     for _ in range(data.draw(st.integers(1, 3))):
         name = data.draw(st.sampled_from([*names, "extra"]))
@@ -148,7 +140,24 @@ def test_field_substitutions(message_type: type, data: st.DataObject) -> None:
             del raw[name]
         else:
             raw[name] = data.draw(values)
-    check(message_type, msgpack.packb(raw))
+    check(type(message), msgpack.packb(raw))
+
+
+@FUZZ
+@given(data=st.data())
+def test_credit_line_substitutions(data: st.DataObject) -> None:
+    """One actor's line of MixingState.credits or SampleReport.actors with fields replaced or removed."""
+    message = data.draw(st.sampled_from([G.mixing_state_with_credits(), G.sample_report_with_actors()]))
+    raw = msgpack.unpackb(encode(message))
+    lines = raw["credits" if "credits" in raw else "actors"]
+    line = lines[data.draw(st.sampled_from(sorted(lines)))]
+    for _ in range(data.draw(st.integers(1, 2))):
+        name = data.draw(st.sampled_from([*sorted(line), "extra"]))
+        if data.draw(st.booleans()) and name in line:
+            del line[name]
+        else:
+            line[name] = data.draw(values | st.integers(-5, 2**64 - 1))
+    check(type(message), msgpack.packb(raw))
 
 
 @FUZZ

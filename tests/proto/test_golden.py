@@ -3,11 +3,8 @@ encoder reproduces them byte for byte. Also checks docs/protocol.md against the 
 
 from __future__ import annotations
 
-import importlib.util
 import re
-import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import msgpack
@@ -17,6 +14,8 @@ import pytest
 
 from pogrl.proto import (
     PROTOCOL_MAJOR,
+    ActorAccepted,
+    ActorCredit,
     Command,
     Decoder,
     Keys,
@@ -31,24 +30,14 @@ from pogrl.proto import (
     TrajectoryChunk,
     encode,
 )
+from tests.proto.golden_loader import load_golden
 
 GOLDEN = Path(__file__).parent / "golden"
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
 
 
-def _load_golden() -> ModuleType:
-    name = "pogrl_proto_golden"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, GOLDEN / "make_golden.py")
-        assert spec is not None
-        assert spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
 
-
-G = _load_golden()
+G = load_golden()
 EXPECTED: dict[str, Message] = G.golden_messages()
 HEADER = ["type", "v", "run_id"]
 
@@ -70,7 +59,7 @@ def _doc_tables() -> dict[str, list[str]]:
 
 DOC_TABLES = _doc_tables()
 # optional fields left out of the encoding when unset
-OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden", "obs_norm", "critic_full"}
+OMITTED_AT_DEFAULT = {"policy_state", "lstm_hidden", "obs_norm", "critic_full", "credits", "sample_limit", "actors"}
 
 
 def _encoded(table: str) -> list[str]:
@@ -267,6 +256,8 @@ def test_docs_list_every_message_field(struct: type) -> None:
 def test_docs_list_the_common_header_and_nested_types() -> None:
     assert DOC_TABLES["Messages"] == HEADER
     assert DOC_TABLES["PolicySpec"] == _fields(PolicySpec)
+    assert DOC_TABLES["ActorCredit"] == _fields(ActorCredit)
+    assert DOC_TABLES["ActorAccepted"] == _fields(ActorAccepted)
     assert DOC_TABLES["Arrays"] == _fields(NDArray)
 
 

@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import msgpack
@@ -27,21 +23,9 @@ from pogrl.proto import (
     TrajectoryChunk,
     encode,
 )
+from tests.proto.golden_loader import load_golden
 
-
-def _load_golden() -> ModuleType:
-    name = "pogrl_proto_golden"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "golden" / "make_golden.py")
-        assert spec is not None
-        assert spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-G = _load_golden()
+G = load_golden()
 RUN = G.RUN
 
 
@@ -271,7 +255,7 @@ def test_not_a_map_is_schema(value: object) -> None:
 )
 def test_missing_required_field(stem: str) -> None:
     message = G.golden_messages()[stem]
-    optional = {"args", "issued_by", "counters", "policy_state"}
+    optional = {"args", "issued_by", "counters", "policy_state", "credits", "sample_limit", "actors"}
     for field in message.__struct_fields__:
         if field in optional:
             continue

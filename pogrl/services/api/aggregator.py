@@ -99,6 +99,8 @@ class ActorView:
     restarts: int
     policy_lag: int
     steps_per_s: float
+    credit_granted: int | None = None  # off-policy credit pacing: the actor's cumulative grant (MixingState)
+    credit_spent: int | None = None  # of it, what the actor counts as spent (its Stats)
 
 
 @dataclass(frozen=True)
@@ -303,6 +305,11 @@ class StatusAggregator:
     def timeline_since(self, since: float, limit: int) -> list[dict[str, Any]]:
         return [p for p in self.timeline if p["time"] > since][:limit]
 
+    def _credit_spent(self, actor_id: str) -> int | None:
+        process = self.processes.get(("actor", actor_id))
+        spent = None if process is None else process.counters.get("credit/spent")
+        return None if spent is None else int(spent)
+
     def snapshot(self, now: float | None = None) -> Snapshot:
         now = time.time() if now is None else now
         mixing, report, config = self.mixing, self.report, self.config
@@ -311,9 +318,11 @@ class StatusAggregator:
             for name, value in process.counters.items():
                 if name.startswith("rejected/"):
                     rejected[name.removeprefix("rejected/")] += int(value)
+        credits = (mixing.credits if mixing is not None else None) or {}
         actors = [
             ActorView(a.id, a.host, a.pid, self.actor_alive(a, now), a.last_seen, a.policy_version, a.steps,
-                      a.restarts, max(0, self.policy_version - a.policy_version), a.rate.per_second(now))
+                      a.restarts, max(0, self.policy_version - a.policy_version), a.rate.per_second(now),
+                      credits[a.id].granted if a.id in credits else None, self._credit_spent(a.id))
             for a in sorted(self.actors.values(), key=lambda a: a.id)
         ]
         processes: Counter[str] = Counter(p.role for p in self.processes.values())

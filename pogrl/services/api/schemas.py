@@ -82,6 +82,8 @@ class ActorResponse(BaseModel):
     restarts: int
     policy_lag: int  # versions behind the learner
     steps_per_s: float
+    credit_granted: int | None = None  # off-policy: samples this actor id may have stepped (its credit grant)
+    credit_spent: int | None = None  # off-policy: of them, what the actor has stepped (its last Stats)
 
 
 class ReturnsByView(BaseModel):

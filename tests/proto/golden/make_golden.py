@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import msgspec
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
@@ -22,6 +23,8 @@ if str(REPO) not in sys.path:  # run as a script from anywhere
     sys.path.insert(0, str(REPO))
 
 from pogrl.proto import (  # noqa: E402
+    ActorAccepted,
+    ActorCredit,
     Command,
     LearnerMetrics,
     Message,
@@ -98,6 +101,14 @@ def mixing_state(run_id: str = RUN) -> MixingState:
     )
 
 
+def mixing_state_with_credits(run_id: str = RUN) -> MixingState:
+    """An off-policy MixingState with two actors' credit lines (minor 3; not a golden file)."""
+    return msgspec.structs.replace(mixing_state(run_id), credits={
+        "actor-0": ActorCredit(granted=12400, accepted=12200, seen_below=1700000000000042),
+        "actor-1": ActorCredit(granted=96, accepted=88, seen_below=0),
+    })
+
+
 def policy_weights(run_id: str = RUN) -> PolicyWeights:
     return PolicyWeights(
         v=1,
@@ -129,6 +140,14 @@ def sample_report(run_id: str = RUN, return_last40: float | None = -12.5) -> Sam
         dropped={"stale": 2, "shape": 1},
         duplicates=3,
     )
+
+
+def sample_report_with_actors(run_id: str = RUN) -> SampleReport:
+    """An off-policy SampleReport with its sample limit and two actors' counts (minor 3; not a golden file)."""
+    return msgspec.structs.replace(sample_report(run_id), sample_limit=12400, actors={
+        "actor-0": ActorAccepted(accepted=12200, seen_below=1700000000000042),
+        "actor-1": ActorAccepted(accepted=88, seen_below=0),
+    })
 
 
 def command(run_id: str = RUN) -> Command:
