@@ -14,6 +14,10 @@ services:
     <<: *dev
   scheduler:
     <<: *dev
+    volumes:
+      - ./run.yaml:/config/run.yaml:ro
+      - ../pogrl:/src/pogrl:ro
+      - runs:/runs
   api:
     <<: *dev
   learner:

@@ -40,7 +40,12 @@ services:
 
   scheduler:
     <<: *pogrl
-    command: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/router:7447"]
+    # Its counter, credits and schedule position outlive a restart in the run directory (scheduler_state.json).
+    command: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/router:7447", "--run-dir",
+              "/runs/latest", "--resume"]
+    volumes:
+      - ./run.yaml:/config/run.yaml:ro
+      - runs:/runs
     depends_on:
       router:
         condition: service_healthy
@@ -61,8 +66,9 @@ services:
 
   learner:
     <<: *pogrl
+    # A restarted learner container continues from its last checkpoint, counters intact.
     command: ["learner", "--config", "/config/run.yaml", "--connect", "tcp/router:7447", "--run-dir",
-              "/runs/latest"]
+              "/runs/latest", "--resume-if-present"]
     volumes:
       - ./run.yaml:/config/run.yaml:ro
       - runs:/runs

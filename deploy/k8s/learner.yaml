@@ -17,7 +17,8 @@ spec:
       containers:
         - name: learner
           image: pogrl:latest
-          args: ["learner", "--config", "/config/run.yaml", "--connect", "tcp/pogrl-router:7447", "--run-dir", "/runs/latest"]
+          args: ["learner", "--config", "/config/run.yaml", "--connect", "tcp/pogrl-router:7447", "--run-dir", "/runs/latest",
+                 "--resume-if-present"]
           env:
             - {name: OMP_NUM_THREADS, value: "1"}
             - {name: PYTHONUNBUFFERED, value: "1"}

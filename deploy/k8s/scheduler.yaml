@@ -1,4 +1,5 @@
-# The scheduler: global sample counter and mixing probability.
+# The scheduler: global sample counter, mixing probability and credits; its state file lives on its own
+# small volume, so a rescheduled pod resumes with the counter, credits and schedule position intact.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -6,6 +7,7 @@ metadata:
   labels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
 spec:
   replicas: 1
+  strategy: {type: Recreate}  # its volume is ReadWriteOnce: the old pod lets go before the new one starts
   selector:
     matchLabels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
   template:
@@ -16,12 +18,14 @@ spec:
       containers:
         - name: scheduler
           image: pogrl:latest
-          args: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/pogrl-router:7447"]
+          args: ["scheduler", "--config", "/config/run.yaml", "--connect", "tcp/pogrl-router:7447",
+                 "--run-dir", "/state", "--resume"]
           env:
             - {name: OMP_NUM_THREADS, value: "1"}
             - {name: PYTHONUNBUFFERED, value: "1"}
           volumeMounts:
             - {name: config, mountPath: /config, readOnly: true}
+            - {name: state, mountPath: /state}
           readinessProbe:
             exec: {command: ["pogrl-healthcheck"]}
             periodSeconds: 15
@@ -36,3 +40,15 @@ spec:
       volumes:
         - name: config
           configMap: {name: pogrl-config}
+        - name: state
+          persistentVolumeClaim: {claimName: pogrl-scheduler-state}
+---
+apiVersion: v1
+kind: PersistentVolumeClaim
+metadata:
+  name: pogrl-scheduler-state
+  labels: {app.kubernetes.io/name: pogrl, app.kubernetes.io/component: scheduler}
+spec:
+  accessModes: [ReadWriteOnce]
+  resources:
+    requests: {storage: 16Mi}

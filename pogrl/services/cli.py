@@ -123,12 +123,23 @@ def scheduler(
            lambda bus, stop: SchedulerService(bus, run_config, run_dir=run_dir, resume=resume).run(stop))
 
 
+def checkpoint_present(run_dir: Path | None) -> bool:
+    """Whether a learner started in `run_dir` has a checkpoint to resume from (`--resume-if-present`)."""
+    from pogrl.learner.checkpoint import CHECKPOINT_FILE
+
+    if run_dir is None:
+        raise typer.BadParameter("--resume-if-present needs --run-dir")
+    return (run_dir / CHECKPOINT_FILE).exists()
+
+
 @app.command()
 def learner(
     config: ConfigOpt = None,
     connect: ConnectOpt = None,
     run_dir: Annotated[Path | None, typer.Option(help="Where metrics, policy and summary go.")] = None,
     resume: Annotated[bool, typer.Option(help="Start from RUN_DIR's checkpoint.")] = False,
+    resume_if_present: Annotated[bool, typer.Option(
+        help="Start from RUN_DIR's checkpoint when there is one, fresh otherwise (a restarted container).")] = False,
     parent_pid: ParentOpt = None,
 ) -> None:
     """The learner: trains on chunks, publishes weights."""
@@ -137,6 +148,7 @@ def learner(
     run_config = _config(config)
     if run_dir:
         run_dir.mkdir(parents=True, exist_ok=True)
+    resume = resume or (resume_if_present and checkpoint_present(run_dir))
     serve_role(bus_settings_for(run_config, connect), parent_pid,
            lambda bus, stop: LearnerService(bus, run_config, run_dir, resume=resume).run(stop))
 

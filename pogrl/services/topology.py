@@ -26,8 +26,11 @@ class Placement:
     api_token_file: str | None = None  # a mounted secret holding the API token
     router_config: bool = False  # pass --config to the router (needed for bus.security)
     resume: bool = False
-    scheduler_state: bool = False  # the scheduler keeps its state file in run_dir (local processes; in a
-    # container it would need the learner's volume, so compose and k8s leave it off)
+    scheduler_state: bool = False  # the scheduler keeps its state file in run_dir (local processes)
+    # Containers restart in place (compose, k8s): the learner resumes from a checkpoint when there is one, the
+    # scheduler from its state file in `scheduler_dir` (its own volume there) when there is one.
+    restart_in_place: bool = False
+    scheduler_dir: str | None = None  # with restart_in_place; None: run_dir
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,8 @@ def service_args(role: str, placement: Placement, index: int | None = None) -> t
     if role == "router":
         return ("router", "--listen", p.listen, *(("--config", p.config) if p.router_config else ()))
     if role == "scheduler":
+        if p.restart_in_place:
+            return ("scheduler", *common, "--run-dir", p.scheduler_dir or p.run_dir, "--resume")
         state = ("--run-dir", p.run_dir, *(("--resume",) if p.resume else ())) if p.scheduler_state else ()
         return ("scheduler", *common, *state)
     if role == "api":
@@ -58,7 +63,8 @@ def service_args(role: str, placement: Placement, index: int | None = None) -> t
                  *(("--token-file", p.api_token_file) if p.api_token_file else ()))
         return ("api", *common, "--api-port", str(p.api_port), *extra)
     if role == "learner":
-        return ("learner", *common, "--run-dir", p.run_dir, *(("--resume",) if p.resume else ()))
+        resume = ("--resume",) if p.resume else ("--resume-if-present",) if p.restart_in_place else ()
+        return ("learner", *common, "--run-dir", p.run_dir, *resume)
     if role == "actor":
         return ("actor", *common, *(("--index", str(index)) if index is not None else ()))
     raise ValueError(f"unknown role {role!r}; one of {', '.join(SERVICES)}")

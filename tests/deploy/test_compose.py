@@ -18,7 +18,7 @@ from tests.deploy.conftest import DEPLOY, load_yaml
 
 COMPOSE_PLACEMENT = Placement(config="/config/run.yaml", connect="tcp/router:7447", listen="tcp/0.0.0.0:7447",
                               run_dir="/runs/latest", api_port=8000, api_host="0.0.0.0",
-                              api_token_file="/run/secrets/pogrl_api_token")
+                              api_token_file="/run/secrets/pogrl_api_token", restart_in_place=True)
 SERVICE_KEYS = {"image", "build", "command", "environment", "volumes", "healthcheck", "depends_on", "ports",
                 "deploy", "shm_size", "init", "restart", "secrets"}
 
@@ -58,6 +58,8 @@ def test_compose_structure(compose: dict[str, Any]) -> None:
     assert svc["api"]["secrets"] == ["pogrl_api_token"]
     assert compose["secrets"]["pogrl_api_token"]["file"] == "./secrets/api_token"
     assert "runs:/runs" in svc["learner"]["volumes"]
+    assert "runs:/runs" in svc["scheduler"]["volumes"]  # its state file outlives the container
+    assert svc["learner"]["command"][-1] == "--resume-if-present"
     assert "runs" in compose["volumes"]
     assert svc["router"]["build"] == {"context": "..", "dockerfile": "deploy/Dockerfile"}
     assert build_config(load_yaml(DEPLOY / "run.yaml")).run_id == "compose"  # the mounted config is valid

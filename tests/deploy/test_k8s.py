@@ -12,7 +12,7 @@ from tests.deploy.conftest import DEPLOY
 K8S = DEPLOY / "k8s"
 PLACEMENT = Placement(config="/config/run.yaml", connect="tcp/pogrl-router:7447", listen="tcp/0.0.0.0:7447",
                       run_dir="/runs/latest", api_port=8000, api_host="0.0.0.0",
-                      api_token_file="/run/secrets/pogrl/token")
+                      api_token_file="/run/secrets/pogrl/token", restart_in_place=True, scheduler_dir="/state")
 
 
 def _docs() -> dict[str, list[dict[str, Any]]]:
@@ -56,6 +56,11 @@ def test_one_deployment_per_role_running_the_topology_command() -> None:
     assert deployments["pogrl-actor"]["spec"]["replicas"] > 1
     assert deployments["pogrl-learner"]["spec"]["replicas"] == 1
     assert deployments["pogrl-learner"]["spec"]["strategy"] == {"type": "Recreate"}
+    assert deployments["pogrl-scheduler"]["spec"]["strategy"] == {"type": "Recreate"}
+    scheduler_pod = deployments["pogrl-scheduler"]["spec"]["template"]["spec"]
+    assert {"name": "state", "mountPath": "/state"} in scheduler_pod["containers"][0]["volumeMounts"]
+    claim = {"claimName": "pogrl-scheduler-state"}
+    assert {"name": "state", "persistentVolumeClaim": claim} in scheduler_pod["volumes"]
 
 
 def test_services_volumes_and_config() -> None:
@@ -64,6 +69,6 @@ def test_services_volumes_and_config() -> None:
     assert services["pogrl-api"]["spec"]["ports"][0]["port"] == 8000
     for name, service in services.items():
         assert service["spec"]["selector"]["app.kubernetes.io/component"] == name.removeprefix("pogrl-")
-    assert "pogrl-runs" in _by_kind("PersistentVolumeClaim")
+    assert {"pogrl-runs", "pogrl-scheduler-state"} <= set(_by_kind("PersistentVolumeClaim"))
     config = _by_kind("ConfigMap")["pogrl-config"]
     assert config["data"]["run.yaml"] == (DEPLOY / "run.yaml").read_text()  # the same run config as compose
