@@ -23,13 +23,19 @@ class SchedulerState:
     paused: bool = False
     learner_seen: bool = False
     done: bool = False
+    iteration_start_samples: int = 0  # global_samples when the current iteration's batch began
 
 
 class SchedulerCore:
     """Pure logic, no bus: feed it reports and commands, read the state to broadcast."""
 
-    def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1) -> None:
+    def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1,
+                 per_iteration: bool = False) -> None:
+        """`per_iteration` (on-policy runs): p_partial is the schedule's value at the sample count where the
+        current iteration's batch began, one value per batch as in the paper's Algorithm 1; otherwise it
+        follows the global count sample by sample (off-policy)."""
         self.run_id = run_id
+        self.per_iteration = per_iteration
         self.target_samples = target_samples
         self.schedule = schedule
         self.state = SchedulerState()
@@ -57,8 +63,12 @@ class SchedulerCore:
         if behind and not self._restored:
             return credits
         self._restored = False
+        # the first report of an iteration precedes every sample of its batch: actors act on a version only
+        # once a MixingState carries it, and that MixingState follows this report
+        started = report.iteration != self.state.iteration
         new = replace(
             self.state,
+            iteration_start_samples=report.accepted_samples if started else self.state.iteration_start_samples,
             global_samples=report.accepted_samples,
             iteration=report.iteration,
             policy_version=report.policy_version,
@@ -91,7 +101,8 @@ class SchedulerCore:
         return changed
 
     def p_partial(self) -> float:
-        return self.schedule.p_partial(self.state.global_samples)
+        count = self.state.iteration_start_samples if self.per_iteration else self.state.global_samples
+        return self.schedule.p_partial(count)
 
     def mixing_state(self) -> MixingState:
         self._seq += 1
@@ -123,6 +134,7 @@ class SchedulerCore:
             "run_id": self.run_id,
             "global_samples": state.global_samples,
             "iteration": state.iteration,
+            "iteration_start_samples": state.iteration_start_samples,
             "policy_version": state.policy_version,
             "paused": state.paused,
             "seq": self._seq,
@@ -141,7 +153,9 @@ class SchedulerCore:
         self._pending = None if pending is None else (int(pending[0]), schedule_from_dict(pending[1]))
         self._seq = int(data["seq"])
         self.state = SchedulerState(global_samples=int(data["global_samples"]), iteration=int(data["iteration"]),
-                                    policy_version=int(data["policy_version"]), paused=bool(data["paused"]))
+                                    policy_version=int(data["policy_version"]), paused=bool(data["paused"]),
+                                    iteration_start_samples=int(data.get("iteration_start_samples",
+                                                                         data["global_samples"])))
         if "credits" in data:  # absent in files written before credit pacing
             self.credits.load_state_dict(data["credits"], time.monotonic())
         self._restored = True

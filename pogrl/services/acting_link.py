@@ -46,6 +46,8 @@ class ActingLink:
         self._subscriptions: tuple[Subscription, Subscription, Subscription] | None = None
         self.ledger = CreditLedger()
         self._chunk_key = self.keys.chunk(process_id)
+        self._batch_cap = config.batch_steps_per_version
+        self._cap_version, self._cap_start = -1, 0  # the version the cap counts for, and `stepped` when it began
 
     def open(self, wake: threading.Event) -> None:
         """Subscribe, announce this process, watch learner and scheduler, and fetch the current weights."""
@@ -62,6 +64,8 @@ class ActingLink:
         def on_change(key: str, alive: bool) -> None:
             with self._alive_lock:
                 (self._alive[role].add if alive else self._alive[role].discard)(key)
+                if role == "learner" and alive:
+                    self._cap_version = -1  # a (re)started learner collects its batch anew: so may we
         return on_change
 
     def alive(self, role: str) -> bool:
@@ -124,7 +128,20 @@ class ActingLink:
             return False
         current = self.config.off_policy or policy.version == state.policy_version  # SAC acts on any version
         return (state.phase == "training" and not state.paused and state.accepting and current
-                and self._within_credit(stepped) and self.alive("learner") and self.alive("scheduler"))
+                and self._within_credit(stepped) and self._within_batch(policy.version, stepped)
+                and self.alive("learner") and self.alive("scheduler"))
+
+    def _within_batch(self, version: int, stepped: int) -> bool:
+        """On-policy without policy lag: at most one batch of steps per policy version (the last vector step
+        may go past it), so a lone actor hands the learner the same batches however late the learner's
+        "batch full" reaches it: the run is reproducible from its seed. Several actors still race for
+        the batch, and the learner's `accepting` flag stops them."""
+        if self._batch_cap is None:
+            return True
+        with self._alive_lock:
+            if version != self._cap_version:
+                self._cap_version, self._cap_start = version, stepped
+            return stepped - self._cap_start < self._batch_cap
 
     @property
     def credit(self) -> ActorCredit | None:

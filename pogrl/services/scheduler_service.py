@@ -54,7 +54,7 @@ class SchedulerService:
         self.process_id = process_id
         self.keys = Keys(config.run_id)
         self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule(),
-                                  credit_quantum=config.envs_per_actor)
+                                  credit_quantum=config.envs_per_actor, per_iteration=not config.off_policy)
         if config.off_policy and config.sac_max_ahead_steps < 2 * config.actors * config.envs_per_actor:
             log.warning("sac_max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "
                         "environments): actors will often wait for credit", config.sac_max_ahead_steps,

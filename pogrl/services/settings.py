@@ -119,6 +119,16 @@ class RunConfig(_Frozen):
         return None if self.off_policy else 0
 
     @property
+    def batch_steps_per_version(self) -> int | None:
+        """What one actor may step per policy version: the on-policy batch when no policy lag is allowed
+        (None: no per-version limit, as off-policy or with `max_policy_lag` above 0)."""
+        if self.off_policy or self.policy_lag_limit != 0:
+            return None
+        sections: dict[str, int] = {"ppo": self.ppo.batch_steps, "ppo-lstm": self.ppo_lstm.batch_steps,
+                                    "copos": self.copos.batch_steps, "trpo": self.trpo.batch_steps}
+        return sections[self.algo]
+
+    @property
     def recurrent(self) -> bool:
         return self.algo == "ppo-lstm"
 
