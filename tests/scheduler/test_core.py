@@ -85,3 +85,22 @@ def test_pause_and_resume() -> None:
     assert core.mixing_state().paused  # a report does not unpause
     assert core.set_paused(False)
     assert not core.mixing_state().paused
+
+
+def test_on_policy_p_partial_is_one_value_per_batch_and_survives_a_restart() -> None:
+    core = SchedulerCore("run", 1000, LinearSchedule(500), per_iteration=True)
+    running = _core()  # off-policy: p follows the running count
+    for c in (core, running):
+        c.on_report(report(120))  # samples of the first batch arrive
+    assert core.p_partial() == 0.0
+    assert running.p_partial() == pytest.approx(120 / 500)
+    core.on_report(report(250, iteration=1, policy_version=1))  # the first batch is done: 250 samples
+    core.on_report(report(400, iteration=1, policy_version=1))  # the second batch fills
+    assert core.p_partial() == pytest.approx(250 / 500)
+    restored = SchedulerCore("run", 1000, LinearSchedule(500), per_iteration=True)
+    restored.load_state_dict(core.state_dict())
+    assert restored.p_partial() == pytest.approx(250 / 500)
+    restored.on_report(report(400, iteration=1, policy_version=1))  # the resumed learner's first report
+    assert restored.p_partial() == pytest.approx(250 / 500)
+    restored.on_report(report(510, iteration=2, policy_version=2))
+    assert restored.p_partial() == pytest.approx(1.0)
