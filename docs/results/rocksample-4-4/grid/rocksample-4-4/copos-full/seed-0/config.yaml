@@ -14,7 +14,7 @@ schedule:
   table: []
 guided_mode: act
 actors: 1
-envs_per_actor: 8
+envs_per_actor: 32
 history_length: 4
 chunk_rows: 64
 seed: 0

@@ -14,7 +14,7 @@ schedule:
   table: []
 guided_mode: act
 actors: 1
-envs_per_actor: 8
+envs_per_actor: 32
 history_length: 4
 chunk_rows: 64
 seed: 0
@@ -49,6 +49,7 @@ ppo_lstm:
   entropy_coef: 0.0
   max_grad_norm: 0.5
   normalize_advantages: true
+  critic_view: same
 copos:
   batch_steps: 5000
   gamma: 0.99
