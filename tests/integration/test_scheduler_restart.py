@@ -20,6 +20,12 @@ from tests.integration.test_hostile_input import free_port
 
 CONFIG_N_MIX = 200_000  # the config's schedule
 COMMANDED_N_MIX = 20_000  # the schedule an operator switches to before the crash
+BATCH = 512  # PPO batch; the one actor steps exactly one batch per version, so iteration i begins at i * BATCH
+
+
+def per_batch(m: MixingState) -> float:
+    """The commanded schedule's p_partial for the batch m's iteration collects (on-policy: one per batch)."""
+    return m.iteration * BATCH / COMMANDED_N_MIX
 
 
 def newest(subscription: Subscription, into: list[MixingState]) -> MixingState | None:
@@ -34,7 +40,7 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
     config_path.write_text(yaml.safe_dump({
         "run_id": "sched", "task": "cartpole", "mask": "1,3", "obs": "guided", "steps": 1_000_000,
         "n_mix": CONFIG_N_MIX, "actors": 1, "envs_per_actor": 4, "mixing_interval_s": 0.2,
-        "ppo": {"batch_steps": 512, "minibatches": 4, "epochs": 1}}))
+        "ppo": {"batch_steps": BATCH, "minibatches": 4, "epochs": 1}}))
     run_dir = tmp_path / "run"
     common = ["--config", str(config_path), "--connect", endpoint]
     procs = {"router": subprocess.Popen(pogrl_command("router", "--listen", endpoint), stdout=subprocess.DEVNULL,
@@ -56,7 +62,7 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
         bus.publish(keys.command, encode(Command(v=PROTOCOL_MAJOR, run_id="sched", command="set_schedule",
                                                  args={"n_mix": COMMANDED_N_MIX}, issued_by="test")), reliable=True)
         wait_for(lambda: (m := newest(mixing, seen)) is not None and m.global_samples > 0
-                 and m.p_partial == pytest.approx(m.global_samples / COMMANDED_N_MIX), 120,
+                 and m.iteration > 0 and m.p_partial == pytest.approx(per_batch(m)), 120,
                  "the commanded schedule in force")
         procs["scheduler"].send_signal(signal.SIGKILL)
         procs["scheduler"].wait(timeout=30)
@@ -83,7 +89,7 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
         # do not step) until the learner's next report brings the exact count
         assert first.global_samples >= saved["global_samples"] > 0  # not from zero
         assert saved["schedule"] == {"kind": "LinearSchedule", "n_mix": COMMANDED_N_MIX}
-        assert all(m.p_partial == pytest.approx(m.global_samples / COMMANDED_N_MIX) for m in seen)  # not the config's
+        assert all(m.p_partial == pytest.approx(per_batch(m)) for m in seen)  # not the config's
         training = [m for m in seen if m.phase == "training"]
         assert training[0].global_samples >= last_old.global_samples  # actors act on a count that went on
         assert all(m.phase == "waiting" for m in seen[: seen.index(training[0])])
