@@ -72,6 +72,13 @@ def wait_for(condition: Callable[[], bool], timeout: float, what: str, process: 
         time.sleep(period)  # polling period of a deadline wait, not a fixed delay
 
 
+def interrupt(launcher: subprocess.Popen[bytes], timeout: float = 120) -> None:
+    """Ctrl-C a launcher that is still running and wait for it (cleanup after a test, not an assertion)."""
+    if launcher.poll() is None:
+        launcher.send_signal(signal.SIGINT)
+        launcher.wait(timeout=timeout)
+
+
 def stop_all(procs: Sequence[subprocess.Popen[bytes]], timeout: float = 30) -> None:
     """SIGTERM every process still running, newest first, and wait until none is left."""
     for proc in reversed(procs):

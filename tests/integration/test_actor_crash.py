@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import signal
 import subprocess
 from pathlib import Path
 
 import yaml
 
-from tests.integration.processes import alive, children_of, train_command, wait_for
+from tests.integration.processes import alive, children_of, interrupt, train_command, wait_for
 
 
 def cmdline(pid: int) -> str:
@@ -49,9 +48,7 @@ def test_sigkill_an_actor_mid_run_it_is_replaced_and_counts_stay_exact(tmp_path:
         assert "--restart 1" in cmdline(replacement)
         assert launcher.wait(timeout=300) == 0, launcher.stderr.read().decode()[-2000:]  # type: ignore[union-attr]
     finally:
-        if launcher.poll() is None:
-            launcher.send_signal(signal.SIGINT)
-            launcher.wait(timeout=60)
+        interrupt(launcher)
     summary = json.loads((run_dir / "summary.json").read_text())
     lines = [json.loads(line) for line in metrics.read_text().splitlines()]
     print(f"observed: replacement pid {replacement}, run done at {summary['global_samples']} samples, "

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import secrets
-import signal
 import socket
 import subprocess
 import time
@@ -13,7 +12,7 @@ from typing import Any
 
 import httpx
 
-from tests.integration.processes import alive, children_of, pogrl_command, wait_for
+from tests.integration.processes import alive, children_of, interrupt, pogrl_command, wait_for
 
 STATUS_FIELDS = {
     "run_id", "task", "algo", "obs", "phase", "global_samples", "target_samples", "iteration", "policy_version",
@@ -78,7 +77,5 @@ def test_status_metrics_and_control_of_a_live_run(tmp_path: Path) -> None:
     finally:
         client.close()
         children = children_of(launcher.pid)
-        if launcher.poll() is None:
-            launcher.send_signal(signal.SIGINT)
-            launcher.wait(timeout=60)
+        interrupt(launcher)
         wait_for(lambda: alive(children) == [], 30, "every child to exit")

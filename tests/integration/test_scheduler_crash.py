@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import subprocess
 from pathlib import Path
 
 import yaml
 
 from pogrl.scheduler.persistence import SCHEDULER_STATE_FILE, load_state
-from tests.integration.processes import alive, children_of, train_command, wait_for
+from tests.integration.processes import alive, children_of, interrupt, train_command, wait_for
 from tests.integration.test_actor_crash import cmdline
 
 STEPS, STARTS, MAX_AHEAD, ENVS = 2000, 200, 100, 2
@@ -52,9 +51,7 @@ def test_sigkill_the_scheduler_mid_run_it_is_restarted_and_counts_stay_exact(tmp
         assert "--resume" in cmdline(replacement).split()
         assert launcher.wait(timeout=300) == 0, launcher.stderr.read().decode()[-2000:]  # type: ignore[union-attr]
     finally:
-        if launcher.poll() is None:
-            launcher.send_signal(signal.SIGINT)
-            launcher.wait(timeout=60)
+        interrupt(launcher)
     summary = json.loads((run_dir / "summary.json").read_text())
     records = [json.loads(line) for line in metrics.read_text().splitlines()]
     after = load_state(run_dir / SCHEDULER_STATE_FILE)
