@@ -40,3 +40,9 @@ def test_the_resolved_config_round_trips_unchanged(tmp_path: Path) -> None:
 def test_every_preset_names_real_fields() -> None:
     for task_id in TASK_PRESETS:
         build_config({"task": task_id})  # a misspelt preset field fails validation here
+
+
+def test_rocksample_guided_relabels_as_the_paper_unless_told_to_act() -> None:
+    assert build_config({"task": "rocksample-4-4", "obs": "guided"}).guided_mode == "relabel"
+    assert build_config({"task": "rocksample-4-4"}, guided_mode="act").guided_mode == "act"
+    assert build_config({"task": "cartpole", "obs": "guided"}).guided_mode == "act"
