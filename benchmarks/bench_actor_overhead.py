@@ -230,16 +230,15 @@ def sections(task_id: str, envs: int, steps: int, sink: Sink) -> str:
     timed(core, "_push", "history window")
     timed(core, "_draw", "view draws")
     timed(core.history, "inputs", "policy inputs")
-    for adder in core.adders:
-        timed(adder, "add", "adders (rows, chunks included)")
-        timed(adder, "flush", "chunks (build)")
+    timed(core.adder, "add", "adder (rows, chunks included)")
+    timed(core.adder, "_chunk", "chunks (build)")
     started = time.process_time()
     for _ in range(steps):
         for chunk in core.step(policy, 0.5):
             sink.publish(encode(chunk))
     total = time.process_time() - started
-    spent["adders (rows, chunks included)"] -= spent.get("chunks (build)", 0.0)
-    spent["adders (rows)"] = spent.pop("adders (rows, chunks included)")
+    spent["adder (rows, chunks included)"] -= spent.get("chunks (build)", 0.0)
+    spent["adder (rows)"] = spent.pop("adder (rows, chunks included)")
     spent["rest of ActorCore.step and publishing"] = total - sum(spent.values())
     env = spent["environments (vector env step)"]
     lines = [f"{label:40s} {seconds / steps * 1e6:8.1f} µs" for label, seconds in

@@ -1,4 +1,4 @@
-"""Shared test helpers: a free loopback port and episodes cut into chunks by the real EpisodeAdder."""
+"""Shared test helpers: a free loopback port and episodes cut into chunks by the real adder."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from pogrl.actor.adder import EpisodeAdder
 from pogrl.proto import TrajectoryChunk
 
 
@@ -61,7 +60,10 @@ def build_episode(
     actions = rng.integers(0, n_actions, steps).astype(np.int64)
     log_probs = rng.uniform(-2.0, -0.1, steps).astype(np.float32)
     rewards = rng.normal(size=steps).astype(np.float32) if rewards is None else np.asarray(rewards, np.float32)
-    adder = EpisodeAdder("run", actor_id, 0, context, max_rows)
+    # imported here so that a bare `pytest` (repo root not on sys.path) still loads this conftest
+    from tests.one_env_adder import OneEnvAdder
+
+    adder = OneEnvAdder("run", actor_id, context, max_rows)
     adder.start(episode_id, full[0], partial[0], bool(flags[0]))
     chunks: list[TrajectoryChunk] = []
     for t in range(steps):

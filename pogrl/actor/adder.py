@@ -1,136 +1,165 @@
-"""The adder: one environment's steps to TrajectoryChunks (with context rows and a bootstrap row)."""
+"""The adder: every environment's steps to TrajectoryChunks (with context rows and a bootstrap row)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from pogrl.proto import PROTOCOL_MAJOR, NDArray, TrajectoryChunk
+from pogrl.proto import PROTOCOL_MAJOR, ProtocolError, TrajectoryChunk
+from pogrl.proto.unchecked import unchecked_array, unchecked_chunk
 
 
-@dataclass
-class EpisodeAdder:
-    """Rows of the running episode since the last chunk, plus the last `context` rows before it.
+def _check_finite(*rows: tuple[str, np.ndarray, np.dtype]) -> None:
+    """What the chunks' checks would find in (name, values, stored dtype) rows, found as the rows are
+    written (chunks are built unchecked): NaN or infinity in a float array, overflow of the cast
+    included. One pass over all of them."""
+    floats = [np.asarray(values, stored).ravel() for _, values, stored in rows if stored.kind == "f"]
+    if not floats or np.isfinite(np.concatenate(floats)).all():
+        return
+    bad = [name for name, values, stored in rows
+           if stored.kind == "f" and not np.isfinite(np.asarray(values, stored)).all()]
+    raise ProtocolError("nonfinite", f"{', '.join(bad)} holds NaN or infinity")
 
-    The last row is always the observation not yet acted on; it becomes the chunk's bootstrap row.
-    Rows live in arrays preallocated for `context + max_rows + 1` rows: rows 0..n_context-1 are the
-    context, the rest the rows since the last chunk, so a chunk is a slice of each array.
+
+class VectorAdder:
+    """Per environment, the rows of its running episode since its last chunk, plus the last `context`
+    rows before them; fed once per vector step with whole arrays.
+
+    The last row of an environment is always the observation not yet acted on; it becomes its
+    chunk's bootstrap row. Rows live in arrays of [num_envs, context + max_rows + 1, ...]: rows
+    0..n_context-1 of an environment are its context, the rest its rows since its last chunk, so a
+    chunk is a slice of each array. Chunks come in environment order, numbered from the `seq` given.
+    Every row is checked for finiteness as it is written, so chunks are built without their checks
+    (`pogrl.proto.unchecked`; a receiver's decode runs them all).
     """
 
-    run_id: str
-    actor_id: str
-    env_index: int
-    context: int  # rows repeated at the head of each chunk (the history length)
-    max_rows: int  # new rows after which a chunk is cut
-    episode_id: int = -1
-    policy_state: np.ndarray | None = None  # recurrent policies: the (h, c) before the first pending row
-    _step: int = 0  # episode step index of the first pending new row
-    _n_context: int = 0  # context rows at the head of the arrays
-    _n: int = 0  # rows after the context, the last one not acted on yet
-    _full: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), np.float32), repr=False)
-    _partial: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), np.float32), repr=False)
-    _actions: np.ndarray | None = field(default=None, repr=False)  # allocated at the first action (its dtype)
-    _acted: np.ndarray = field(init=False, repr=False)
-    _log_probs: np.ndarray = field(init=False, repr=False)
-    _rewards: np.ndarray = field(init=False, repr=False)
-    _terminated: np.ndarray = field(init=False, repr=False)
-    _truncated: np.ndarray = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
+    def __init__(self, run_id: str, actor_id: str, num_envs: int, context: int, max_rows: int) -> None:
+        self.run_id, self.actor_id = run_id, actor_id
+        self.num_envs = num_envs
+        self.context = context  # rows repeated at the head of each chunk (the history length)
+        self.max_rows = max_rows  # new rows after which a chunk is cut
         rows = self.capacity
-        self._acted = np.zeros(rows, bool)
-        self._log_probs = np.zeros(rows, np.float32)
-        self._rewards = np.zeros(rows, np.float32)
-        self._terminated = np.zeros(rows, bool)
-        self._truncated = np.zeros(rows, bool)
+        self.episode_ids = np.full(num_envs, -1, np.int64)
+        self._envs = np.arange(num_envs)
+        self._step = np.zeros(num_envs, np.int64)  # episode step index of the first pending new row
+        self._n_context = np.zeros(num_envs, np.int64)  # context rows at the head of the arrays
+        self._n = np.zeros(num_envs, np.int64)  # rows after the context, the last one not acted on yet
+        self._full: np.ndarray | None = None  # float32 [envs, rows, *obs_shape], allocated at the first start
+        self._partial: np.ndarray | None = None
+        self._actions: np.ndarray | None = None  # allocated at the first actions (their dtype)
+        self._acted = np.zeros((num_envs, rows), bool)
+        self._log_probs = np.zeros((num_envs, rows), np.float32)
+        self._rewards = np.zeros((num_envs, rows), np.float32)
+        self._terminated = np.zeros((num_envs, rows), bool)
+        self._truncated = np.zeros((num_envs, rows), bool)
+        self._states: np.ndarray | None = None  # recurrent: [envs, 4, hidden] (h, c) before the first pending row
+        self._has_state = np.zeros(num_envs, bool)
 
     @property
     def capacity(self) -> int:
         return self.context + self.max_rows + 1
 
     @property
-    def pending(self) -> int:
-        """New rows acted on and not yet sent."""
-        return max(0, self._n - 1)
+    def pending(self) -> np.ndarray:
+        """[num_envs] new rows acted on and not yet sent."""
+        return np.maximum(self._n - 1, 0)
 
-    def start(self, episode_id: int, full: np.ndarray, partial: np.ndarray, acted_partial: bool) -> None:
-        self.episode_id = episode_id
-        self._step = 0
-        self._n_context = 0
-        self._n = 1
-        if self._full.shape[1:] != np.shape(full):
-            self._full = np.zeros((self.capacity, *np.shape(full)), np.float32)
+    def start(self, envs: np.ndarray, episode_ids: np.ndarray, full: np.ndarray, partial: np.ndarray,
+              acted_partial: np.ndarray) -> None:
+        """Start episodes `episode_ids` of environments `envs` at their first views ([m, ...] arrays)."""
+        if self._full is None:
+            self._full = np.zeros((self.num_envs, self.capacity, *np.shape(full)[1:]), np.float32)
             self._partial = np.zeros_like(self._full)
-        self._full[0], self._partial[0], self._acted[0] = full, partial, acted_partial
+        assert self._partial is not None
+        self.episode_ids[envs] = episode_ids
+        self._step[envs], self._n_context[envs], self._n[envs] = 0, 0, 1
+        self._full[envs, 0], self._partial[envs, 0], self._acted[envs, 0] = full, partial, acted_partial
+        _check_finite(("full_obs", full, self._full.dtype), ("partial_obs", partial, self._partial.dtype))
 
-    def add(
-        self,
-        action: np.ndarray,
-        log_prob: float,
-        reward: float,
-        terminated: bool,
-        truncated: bool,
-        next_full: np.ndarray,
-        next_partial: np.ndarray,
-        next_acted_partial: bool,
-        policy_version: int,
-        seq: int,
-    ) -> TrajectoryChunk | None:
-        """Record the action on the pending observation; a chunk when the episode ends or is long."""
-        row = self._n_context + self._n - 1
+    def set_policy_states(self, states: np.ndarray) -> None:
+        """Recurrent policies: [num_envs, 4, hidden] states before each environment's next action, kept for
+        the environments with no pending row (the state their next chunk starts from)."""
+        if self._states is None:
+            self._states = np.zeros_like(states)
+        fresh = self._n <= 1
+        self._states[fresh] = states[fresh]
+        self._has_state |= fresh
+        _check_finite(("policy_state", states[fresh], self._states.dtype))
+
+    def add(self, actions: np.ndarray, log_probs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,
+            truncated: np.ndarray, next_full: np.ndarray, next_partial: np.ndarray, next_acted_partial: np.ndarray,
+            policy_version: int, seq: int) -> list[TrajectoryChunk]:
+        """Record every environment's action on its pending observation; the chunks of the environments
+        whose episode ended or whose pending rows reached `max_rows`, numbered from `seq`."""
+        assert self._full is not None
+        assert self._partial is not None
+        envs, row = self._envs, self._n_context + self._n - 1
         if self._actions is None:
-            action = np.asarray(action)
-            self._actions = np.zeros((self.capacity, *action.shape), action.dtype)
-        self._actions[row] = action
-        self._log_probs[row], self._rewards[row] = log_prob, reward
-        self._terminated[row], self._truncated[row] = terminated, truncated
+            actions = np.asarray(actions)
+            self._actions = np.zeros((self.num_envs, self.capacity, *actions.shape[1:]), actions.dtype)
+        self._actions[envs, row] = actions
+        self._log_probs[envs, row], self._rewards[envs, row] = log_probs, rewards
+        self._terminated[envs, row], self._truncated[envs, row] = terminated, truncated
         nxt = row + 1
-        self._full[nxt], self._partial[nxt], self._acted[nxt] = next_full, next_partial, next_acted_partial
+        self._full[envs, nxt], self._partial[envs, nxt] = next_full, next_partial
+        self._acted[envs, nxt] = next_acted_partial
+        _check_finite(("actions", actions, self._actions.dtype), ("log_probs", log_probs, self._log_probs.dtype),
+                      ("rewards", rewards, self._rewards.dtype), ("full_obs", next_full, self._full.dtype),
+                      ("partial_obs", next_partial, self._partial.dtype))
         self._n += 1
-        if terminated or truncated:
-            return self.flush(policy_version, seq, ended=True)
-        if self.pending >= self.max_rows:
-            return self.flush(policy_version, seq)
-        return None
+        ended = np.asarray(terminated) | np.asarray(truncated)
+        due = ended | (self._n - 1 >= self.max_rows)
+        if not due.any():
+            return []
+        return [self._chunk(i, policy_version, seq + k, bool(ended[i]))
+                for k, i in enumerate(np.flatnonzero(due).tolist())]
 
-    def flush(self, policy_version: int, seq: int, ended: bool = False) -> TrajectoryChunk | None:
-        """A chunk of the pending rows (None if there are none); the episode goes on after it unless
-        `ended` (then nothing is kept: the next call is `start`)."""
-        pending = self.pending
-        if pending == 0:
-            return None
+    def flush(self, policy_version: int, seq: int) -> list[TrajectoryChunk]:
+        """Chunks of every environment's pending rows (none for an environment without any), numbered from
+        `seq`; the episodes go on after them."""
+        return [self._chunk(i, policy_version, seq + k) for k, i in enumerate(np.flatnonzero(self._n > 1).tolist())]
+
+    def _chunk(self, i: int, policy_version: int, seq: int, ended: bool = False) -> TrajectoryChunk:
+        """The chunk of environment i's pending rows; nothing is kept after it if `ended` (the next call
+        for i is `start`), else its newest rows become the next chunk's context."""
+        assert self._full is not None
+        assert self._partial is not None
         assert self._actions is not None
-        rows = self._n_context + self._n  # with the bootstrap row
+        n_context, n = int(self._n_context[i]), int(self._n[i])
+        rows = n_context + n  # with the bootstrap row
         acted = rows - 1
-        chunk = TrajectoryChunk(
+        state = None
+        if self._has_state[i]:
+            assert self._states is not None
+            state = unchecked_array(self._states[i])
+            self._has_state[i] = False
+        first_step = int(self._step[i])
+        chunk = unchecked_chunk(
             v=PROTOCOL_MAJOR,
             run_id=self.run_id,
             actor_id=self.actor_id,
-            env_index=self.env_index,
-            episode_id=self.episode_id,
+            env_index=i,
+            episode_id=int(self.episode_ids[i]),
             seq=seq,
             policy_version=policy_version,
-            first_step=self._step,
-            n_context=self._n_context,
-            full_obs=NDArray.from_numpy(self._full[:rows]),
-            partial_obs=NDArray.from_numpy(self._partial[:rows]),
-            acted_partial=NDArray.from_numpy(self._acted[:rows]),
-            actions=NDArray.from_numpy(self._actions[:acted]),
-            log_probs=NDArray.from_numpy(self._log_probs[:acted]),
-            rewards=NDArray.from_numpy(self._rewards[:acted]),
-            terminated=NDArray.from_numpy(self._terminated[:acted]),
-            truncated=NDArray.from_numpy(self._truncated[:acted]),
-            policy_state=None if self.policy_state is None else NDArray.from_numpy(self.policy_state),
+            first_step=first_step,
+            n_context=n_context,
+            full_obs=unchecked_array(self._full[i, :rows]),
+            partial_obs=unchecked_array(self._partial[i, :rows]),
+            acted_partial=unchecked_array(self._acted[i, :rows]),
+            actions=unchecked_array(self._actions[i, :acted]),
+            log_probs=unchecked_array(self._log_probs[i, :acted]),
+            rewards=unchecked_array(self._rewards[i, :acted]),
+            terminated=unchecked_array(self._terminated[i, :acted]),
+            truncated=unchecked_array(self._truncated[i, :acted]),
+            policy_state=state,
         )
-        self.policy_state = None
-        self._step += pending
+        self._step[i] = first_step + n - 1
         if ended:
-            self._n_context, self._n = 0, 0
+            self._n_context[i], self._n[i] = 0, 0
             return chunk
         keep = min(self.context, acted)  # the newest acted rows become the context, then the bootstrap row
         for array in (self._full, self._partial, self._acted, self._actions, self._log_probs, self._rewards,
                       self._terminated, self._truncated):
-            array[: keep + 1] = array[acted - keep : rows].copy()
-        self._n_context, self._n = keep, 1
+            array[i, : keep + 1] = array[i, acted - keep : rows].copy()
+        self._n_context[i], self._n[i] = keep, 1
         return chunk

@@ -1,4 +1,4 @@
-"""The actor core: steps a vector of environments, draws the acted view, feeds the adders."""
+"""The actor core: steps a vector of environments, draws the acted view, feeds the adder."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from pogrl.actor.adder import EpisodeAdder
+from pogrl.actor.adder import VectorAdder
 from pogrl.actor.history import HistoryLayout, HistoryWindow
 from pogrl.actor.observation import ObservationModel, Stage
 from pogrl.actor.observation.base import is_stateless, views_of_rows
@@ -67,10 +67,8 @@ class ActorCore:
         self._bounds = (space.low, space.high) if isinstance(space, gym.spaces.Box) else None  # actions are clipped
         self.rng = np.random.default_rng([settings.seed, 1])
         self.history = HistoryWindow(self.layout, settings.num_envs)
-        self.adders = [
-            EpisodeAdder(settings.run_id, settings.actor_id, i, settings.history_length, settings.chunk_rows)
-            for i in range(settings.num_envs)
-        ]
+        self.adder = VectorAdder(settings.run_id, settings.actor_id, settings.num_envs, settings.history_length,
+                                 settings.chunk_rows)
         self.env_steps = 0
         self._seq = settings.id_base
         self._episodes = settings.id_base
@@ -85,18 +83,18 @@ class ActorCore:
         obs, _ = self.envs.reset(seed=[self.settings.seed * 10_000 + i for i in range(n)])  # type: ignore[arg-type]
         full, partial = self._views(self._rows(obs), True)
         self._acted = self._draw(n)
-        for i in range(n):
-            self.adders[i].start(self._next_episode(), full[i], partial[i], bool(self._acted[i]))
+        self.adder.start(np.arange(n), self._next_episodes(n), full, partial, self._acted)
         self._push(full, partial, np.zeros((n, self.layout.action_dim), np.float32), np.ones(n, dtype=bool))
         self._started = True
 
-    def _next_episode(self) -> int:
-        self._episodes += 1
-        return self._episodes - 1
+    def _next_episodes(self, n: int) -> np.ndarray:
+        self._episodes += n
+        return np.arange(self._episodes - n, self._episodes)
 
-    def _next_seq(self) -> int:
-        self._seq += 1
-        return self._seq - 1
+    def _numbered(self, chunks: list[TrajectoryChunk]) -> list[TrajectoryChunk]:
+        """Chunks the adder numbered from `self._seq`; the next ones start after them."""
+        self._seq += len(chunks)
+        return chunks
 
     def _draw(self, n: int) -> np.ndarray:
         return self.rng.random(n) < self._p_partial
@@ -134,11 +132,9 @@ class ActorCore:
         self._version = policy.version
         if not self._started:
             self._begin()
-        states = policy.state_rows(len(self.adders))
+        states = policy.state_rows(self.settings.num_envs)
         if states is not None:
-            for i, adder in enumerate(self.adders):
-                if adder.pending == 0:
-                    adder.policy_state = states[i]
+            self.adder.set_policy_states(states)
         if getattr(policy, "needs_full_frames", False):
             actions, log_probs = policy.act(self.history.inputs(), self._full_frames())  # type: ignore[call-arg]
         else:
@@ -158,20 +154,15 @@ class ActorCore:
                 after[k] = np.asarray(final[k], dtype=np.float32).ravel()
         next_full, next_partial = self._views(after, False)
         next_acted = self._draw(len(done))
-        version = policy.version
-        for i, adder in enumerate(self.adders):
-            chunk = adder.add(actions[i], log_probs[i], rewards[i], terminated[i], truncated[i], next_full[i],
-                              next_partial[i], next_acted[i], version, self._seq)
-            if chunk is not None:
-                self._next_seq()
-                chunks.append(chunk)
+        chunks += self._numbered(self.adder.add(actions, log_probs, rewards, terminated, truncated, next_full,
+                                                next_partial, next_acted, policy.version, self._seq))
         self.env_steps += len(done)
         prev = self.layout.encode_actions(actions)
         if len(ended):
             next_full[ended], next_partial[ended] = self._views(obs[ended], True, ended)
             next_acted[ended] = self._draw(len(ended))
-            for k in ended.tolist():
-                self.adders[k].start(self._next_episode(), next_full[k], next_partial[k], bool(next_acted[k]))
+            self.adder.start(ended, self._next_episodes(len(ended)), next_full[ended], next_partial[ended],
+                             next_acted[ended])
         self._acted = next_acted
         self._push(next_full, next_partial, prev, done)
         policy.reset(done)
@@ -179,13 +170,7 @@ class ActorCore:
 
     def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:
         """Chunks of every environment's unsent rows, tagged with the version that acted them."""
-        chunks = []
-        for adder in self.adders:
-            chunk = adder.flush(self._version if policy_version is None else policy_version, self._seq)
-            if chunk is not None:
-                self._next_seq()
-                chunks.append(chunk)
-        return chunks
+        return self._numbered(self.adder.flush(self._version if policy_version is None else policy_version, self._seq))
 
     def close(self) -> None:
         self.envs.close()

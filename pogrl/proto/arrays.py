@@ -40,8 +40,14 @@ class NDArray(msgspec.Struct, frozen=True):
 
     @classmethod
     def from_numpy(cls, array: np.ndarray) -> NDArray:
-        name = _NAMES.get(array.dtype)  # a dtype lookup: str(dtype) costs more than the copy of a small array
-        if name is None:
-            raise TypeError(f"dtype {array.dtype} cannot travel; use one of {DType.__args__}")  # type: ignore[attr-defined]
-        data = array.tobytes() if _LITTLE else np.ascontiguousarray(array, dtype=_WIRE[name]).tobytes()
-        return cls(dtype=name, shape=list(array.shape), data=data)  # type: ignore[arg-type]
+        name, shape, data = wire_fields(array)
+        return cls(dtype=name, shape=shape, data=data)
+
+
+def wire_fields(array: np.ndarray) -> tuple[DType, list[int], bytes]:
+    """An array's dtype name, shape and little-endian C-order bytes."""
+    name = _NAMES.get(array.dtype)  # a dtype lookup: str(dtype) costs more than the copy of a small array
+    if name is None:
+        raise TypeError(f"dtype {array.dtype} cannot travel; use one of {DType.__args__}")  # type: ignore[attr-defined]
+    data = array.tobytes() if _LITTLE else np.ascontiguousarray(array, dtype=_WIRE[name]).tobytes()
+    return name, list(array.shape), data  # type: ignore[return-value]

@@ -6,6 +6,7 @@ import queue
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, NamedTuple, Protocol
 
 
@@ -91,6 +92,7 @@ class Bus(Protocol):
     def close(self) -> None: ...
 
 
+@lru_cache(maxsize=4096)  # a bus matches the same few (pattern, key) pairs for every message
 def key_matches(pattern: str, key: str) -> bool:
     """Zenoh key-expression matching for `*` (one chunk) and `**` (any number of chunks)."""
     return _match(pattern.split("/"), key.split("/"))

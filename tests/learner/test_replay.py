@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from pogrl.actor.adder import EpisodeAdder
 from pogrl.actor.history import HistoryLayout
 from pogrl.learner.replay import ReplayBuffer
 from pogrl.proto import TrajectoryChunk
+from tests.one_env_adder import OneEnvAdder
 
 LAYOUT = HistoryLayout(obs_dim=3, action_dim=2, discrete=False, length=3)
 MASKED = 1  # the partial view zeroes this dimension
@@ -33,7 +33,7 @@ def make_episodes(
     """Random episodes through the real adder; reward = 1000 * episode + step identifies a transition."""
     rng = np.random.default_rng(seed)
     episodes, chunks = [], []
-    adder = EpisodeAdder("run", "actor-0", 0, context, chunk_rows)
+    adder = OneEnvAdder("run", "actor-0", context, chunk_rows)
     for e, length in enumerate(lengths):
         full = rng.normal(size=(length + 1, LAYOUT.obs_dim)).astype(np.float32)
         partial = full.copy()

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
-from pogrl.actor.adder import EpisodeAdder
 from pogrl.learner.views import chunk_view, relabel_flags
 from pogrl.proto import TrajectoryChunk
+from tests.one_env_adder import OneEnvAdder
 
 
 def episode_chunks(length: int, cut: int) -> list[TrajectoryChunk]:
-    adder = EpisodeAdder("run", "a", 0, context=2, max_rows=cut)
+    adder = OneEnvAdder("run", "a", context=2, max_rows=cut)
     obs = np.arange(2 * (length + 1), dtype=np.float32).reshape(length + 1, 2)
     adder.start(0, obs[0], -obs[0], False)
     chunks = []

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pogrl.actor.adder import EpisodeAdder
+from pogrl.actor.adder import VectorAdder
 from pogrl.actor.history import HistoryLayout, HistoryWindow
 from pogrl.actor.policy import AnyActingPolicy
 from pogrl.actor.robot.driver import RobotDriver, RobotStep
@@ -27,7 +27,7 @@ class RobotActorCore:
         self.driver, self.layout = driver, layout
         self.rng = np.random.default_rng([seed, 2])
         self.history = HistoryWindow(layout, 1)
-        self.adder = EpisodeAdder(run_id, actor_id, 0, layout.length, chunk_rows)
+        self.adder = VectorAdder(run_id, actor_id, 1, layout.length, chunk_rows)
         self.env_steps = 0
         self.episodes_done = 0
         self.needs_reset = True
@@ -51,14 +51,15 @@ class RobotActorCore:
         """Reset the robot and start an episode (its first view drawn with `p_partial`)."""
         step = self.driver.reset(seed=self._seed * 100_000 + self._episode)
         full, partial, self._acted = self._views(step, p_partial)
-        self.adder.start(self._episode, full, partial, self._acted)
+        self.adder.start(np.zeros(1, np.int64), np.array([self._episode]), full[None], partial[None],
+                         np.array([self._acted]))
         self._episode += 1
         self._push(full, partial, np.zeros((1, self.layout.action_dim), np.float32), True)
         self.needs_reset = False
 
-    def _next_seq(self) -> int:
-        self._seq += 1
-        return self._seq - 1
+    def _numbered(self, chunks: list[TrajectoryChunk]) -> list[TrajectoryChunk]:
+        self._seq += len(chunks)
+        return chunks
 
     def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
         """One control step; the chunks that became complete. Call `begin_episode` first when `needs_reset`."""
@@ -66,16 +67,15 @@ class RobotActorCore:
             raise RuntimeError("the episode ended: begin_episode() first")
         chunks = self.flush(self._version) if policy.version != self._version else []
         self._version = policy.version
-        if policy.state_rows(1) is not None and self.adder.pending == 0:
-            self.adder.policy_state = policy.state_rows(1)[0]  # type: ignore[index]
+        states = policy.state_rows(1)
+        if states is not None:
+            self.adder.set_policy_states(states)
         actions, log_probs = policy.act(self.history.inputs())
         result = self.driver.step(actions[0])
         full, partial, acted = self._views(result, p_partial)
-        chunk = self.adder.add(actions[0], float(log_probs[0]), result.reward, result.terminated, result.truncated,
-                               full, partial, acted, policy.version, self._seq)
-        if chunk is not None:
-            self._next_seq()
-            chunks.append(chunk)
+        chunks += self._numbered(self.adder.add(
+            actions[:1], log_probs[:1], np.array([result.reward]), np.array([result.terminated]),
+            np.array([result.truncated]), full[None], partial[None], np.array([acted]), policy.version, self._seq))
         self.env_steps += 1
         self._acted = acted
         if result.done:
@@ -87,11 +87,7 @@ class RobotActorCore:
         return chunks
 
     def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:
-        chunk = self.adder.flush(self._version if policy_version is None else policy_version, self._seq)
-        if chunk is None:
-            return []
-        self._next_seq()
-        return [chunk]
+        return self._numbered(self.adder.flush(self._version if policy_version is None else policy_version, self._seq))
 
     def close(self) -> None:
         self.driver.close()
