@@ -8,6 +8,10 @@ gradients), the temperature gradient is written in closed form, and one fused Ad
 everything. Then the targets move by polyak averaging. (SB3 steps the critics before computing the
 actor loss; the difference is one step of critic lag in the actor's gradient.) The twin critics are
 one fused module (`QEnsemble`) and the diagnostics leave the graph in one call.
+
+On the CPU the losses and gradients come from `ManualGradients` (explicit matmuls into reused
+buffers, the gradients written into `.grad`, no autograd graph); on other devices from one
+autograd backward over the same losses (`_autograd_losses`; tests pin the two to each other).
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from pogrl.actor.history import HistoryLayout
 from pogrl.learner.replay import ReplayBatch, ReplayBuffer, ReplayMode
 from pogrl.learner.sac.config import SACConfig
 from pogrl.learner.sac.learning import actor_loss, critic_loss, critic_target, polyak_update, temperature_grad
+from pogrl.learner.sac.manual import Losses, ManualGradients
 from pogrl.learner.sac.networks import QEnsemble, policy_spec, squashed_policy
 from pogrl.proto import PolicySpec
 
@@ -71,6 +76,7 @@ class SAC:
         self._target = self.critic_target.params()
         self._frozen = [t.detach() for t in self._online]  # share storage: always the current weights
         self._noise = torch.empty(0)
+        self._manual = ManualGradients(self.policy, self.critic, self.critic_target, config.activation, config.gamma)
 
     def to(self, device: torch.device | str) -> SAC:
         """Move networks, targets, temperature, optimiser state and noise generator to `device` (in place).
@@ -123,9 +129,27 @@ class SAC:
 
     def update(self, batch: ReplayBatch) -> dict[str, float]:
         """One gradient step of critics, policy and temperature; returns the diagnostics named in DIAGNOSTICS."""
-        n = len(batch)
-        noise = self.draw_noise(n)
+        noise = self.draw_noise(len(batch))
         alpha = self.log_alpha.detach().exp()
+        if self.log_alpha.device.type == "cpu":
+            losses = self._manual(batch, noise, alpha)  # writes the gradients itself
+        else:
+            losses = self._autograd_losses(batch, noise, alpha)
+        self.log_alpha.grad = temperature_grad(losses.log_probs, self.target_entropy)
+        self.optimizer.step()
+        self.num_updates += 1
+        if self.num_updates % self.config.target_update_interval == 0:
+            polyak_update(self._target, self._online, self.config.tau)
+        with torch.no_grad():
+            mean_log_prob = losses.log_probs.mean()
+            loss_alpha = -alpha[0].log() * (mean_log_prob + self.target_entropy)  # at the pre-step log_alpha
+            values = torch.stack([losses.critic, losses.actor, loss_alpha, alpha[0], losses.q.mean(),
+                                  -mean_log_prob]).tolist()
+        return dict(zip(DIAGNOSTICS, values, strict=True))
+
+    def _autograd_losses(self, batch: ReplayBatch, noise: torch.Tensor, alpha: torch.Tensor) -> Losses:
+        """The losses of `learning` and one backward pass for their gradients (the path off the CPU)."""
+        n = len(batch)
         target = critic_target(self.policy, self.critic_target, batch.next_inputs, batch.critic_next_inputs,
                                batch.rewards, batch.terminated, alpha, self.config.gamma, noise[n:])
         q = self.critic(batch.critic_inputs, batch.actions)
@@ -135,16 +159,7 @@ class SAC:
         loss_pi = actor_loss(pi_log_probs, q_pi, alpha)
         self.optimizer.zero_grad(set_to_none=False)
         (loss_q + loss_pi).backward()  # disjoint parameters: one backward pass serves both losses
-        self.log_alpha.grad = temperature_grad(pi_log_probs, self.target_entropy)
-        self.optimizer.step()
-        self.num_updates += 1
-        if self.num_updates % self.config.target_update_interval == 0:
-            polyak_update(self._target, self._online, self.config.tau)
-        with torch.no_grad():
-            mean_log_prob = pi_log_probs.mean()
-            loss_alpha = -alpha[0].log() * (mean_log_prob + self.target_entropy)  # at the pre-step log_alpha
-            values = torch.stack([loss_q, loss_pi, loss_alpha, alpha[0], q.mean(), -mean_log_prob]).tolist()
-        return dict(zip(DIAGNOSTICS, values, strict=True))
+        return Losses(loss_q.detach(), loss_pi.detach(), q.detach(), pi_log_probs.detach())
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume: networks, targets, optimisers, log_alpha, counters, noise state."""
