@@ -3,12 +3,9 @@
 As the paper's supplementary table, COPOS and TRPO take batches of 2000 steps on the MuJoCo tasks
 (5000 elsewhere, their default). On RockSample the lab's COPOS script uses a KL bound and an
 entropy bound of 0.005 (the paper's table: 0.01), which keeps the policy exploring long enough to
-find rock sampling (docs/results/README.md). Guided runs on RockSample take the paper's Algorithm 1
-literally (`guided_mode: relabel`: act on full views, relabel the batch's share of partial samples),
-which found rock sampling on seeds where acting on drawn views never did (docs/results/README.md).
-Its boards run fastest as one actor process stepping 32 boards at once (`benchmarks/`: the learner
-and that actor then take one core each on a 2-core machine; more actor processes only compete with
-the learner). A field the user sets always
+find rock sampling (docs/results/README.md), and its boards run fastest as one actor process
+stepping 32 boards at once (`benchmarks/`: the learner and that actor then take one core each on a
+2-core machine; more actor processes only compete with the learner). A field the user sets always
 wins; the resolved values are written to the run's config.yaml.
 """
 
@@ -23,7 +20,6 @@ Preset = dict[str, Any]  # run-config section -> fields, or a top-level field ->
 _MUJOCO_BATCH: Preset = {"copos": {"batch_steps": 2000}, "trpo": {"batch_steps": 2000}}
 _ROCKSAMPLE: Preset = {
     "copos": {"kl": 0.005, "entropy_bound_discrete": 0.005},
-    "guided_mode": "relabel",
     "actors": 1,
     "envs_per_actor": 32,
 }

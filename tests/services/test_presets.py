@@ -42,7 +42,7 @@ def test_every_preset_names_real_fields() -> None:
         build_config({"task": task_id})  # a misspelt preset field fails validation here
 
 
-def test_rocksample_guided_relabels_as_the_paper_unless_told_to_act() -> None:
-    assert build_config({"task": "rocksample-4-4", "obs": "guided"}).guided_mode == "relabel"
-    assert build_config({"task": "rocksample-4-4"}, guided_mode="act").guided_mode == "act"
-    assert build_config({"task": "cartpole", "obs": "guided"}).guided_mode == "act"
+
+def test_rocksample_guided_acts_on_drawn_views_unless_told_to_relabel() -> None:
+    assert build_config({"task": "rocksample-4-4", "obs": "guided"}).guided_mode == "act"
+    assert build_config({"task": "rocksample-4-4"}, guided_mode="relabel").guided_mode == "relabel"
