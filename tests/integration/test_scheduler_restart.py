@@ -79,8 +79,10 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
         start("scheduler", "scheduler", "--run-dir", str(run_dir), "--resume")
         wait_for(lambda: newest(mixing, seen) is not None, 60, "the new scheduler's first broadcast")
         first = seen[0]
-        wait_for(lambda: (m := newest(mixing, seen)) is not None and m.iteration > last_old.iteration, 120,
-                 "another iteration under the new scheduler")
+        # the old one may die with its batch full (accepting=False): the next iteration then begins at that
+        # same count, so wait until the actors have stepped past it too
+        wait_for(lambda: (m := newest(mixing, seen)) is not None and m.iteration > last_old.iteration
+                 and m.global_samples > last_old.global_samples, 120, "samples counted under the new scheduler")
         later = seen[-1]
         print(f"observed: first broadcast of the new scheduler at {first.global_samples} samples, p_partial "
               f"{first.p_partial:.4f}; later {later.global_samples} samples, iteration {later.iteration}, "
