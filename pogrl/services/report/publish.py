@@ -2,7 +2,9 @@
 
 Per finished run: its resolved config.yaml, its summary.json and a thinned metrics.jsonl (every
 `every`-th learner iteration plus the last, only the curve's fields); cells.json of the grid.
-Checkpoints, policies and logs stay behind.
+Checkpoints, policies and logs stay behind. A run directory already in the destination that is not a
+finished run of the source any more (a stale or renamed seed) is removed, so the published report
+counts exactly the source's runs.
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ def publish(directory: Path, dest: Path, every: int = 10) -> list[Path]:
         raise ValueError(f"every must be at least 1, got {every}")
     experiment = load_experiment(directory)
     written: list[Path] = []
+    kept = {dest / run.path.relative_to(directory) for group in experiment.groups for run in group.finished}
+    for stale in _run_directories(dest) - kept:
+        shutil.rmtree(stale)
     if (directory / CELLS_FILE).is_file():
         dest.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(directory / CELLS_FILE, dest / CELLS_FILE)
@@ -57,3 +62,11 @@ def publish(directory: Path, dest: Path, every: int = 10) -> list[Path]:
                 (target / METRICS_FILE).write_text("".join(line + "\n" for line in thinned))
                 written.append(target / METRICS_FILE)
     return written
+
+
+def _run_directories(root: Path) -> set[Path]:
+    """Directories under root holding a run's summary or config (a published run), its report excluded."""
+    if not root.is_dir():
+        return set()
+    found = {path.parent for name in (SUMMARY_FILE, "config.yaml") for path in root.rglob(name)}
+    return {path for path in found if path != root and "report" not in path.relative_to(root).parts}

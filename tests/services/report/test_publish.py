@@ -33,3 +33,20 @@ def test_a_published_copy_reports_the_same_table(experiment: Path, tmp_path: Pat
     assert table(copy) == table(original)
     with pytest.raises(ValueError, match="every"):
         publish(experiment, dest, every=0)
+
+
+def test_publishing_again_drops_runs_the_source_no_longer_has(experiment: Path, tmp_path: Path) -> None:  # noqa: F811
+    dest = tmp_path / "published"
+    publish(experiment, dest)
+    stale = dest / "hopper" / "copos-guided" / "seed-7"  # published once, gone from the source since
+    stale.mkdir()
+    (stale / "summary.json").write_text((dest / "hopper" / "copos-guided" / "seed-0" / "summary.json").read_text())
+    (dest / "report").mkdir()
+    (dest / "report" / "table.md").write_text("kept")
+    before = rows(load_experiment(dest))
+    publish(experiment, dest)
+    assert not stale.exists()
+    assert (dest / "report" / "table.md").read_text() == "kept"
+    after = {(r.group.task, r.group.method): r.stat.n for r in rows(load_experiment(dest))}
+    assert after == {(r.group.task, r.group.method): r.stat.n for r in rows(load_experiment(experiment))}
+    assert sum(r.stat.n for r in before) == sum(after.values()) + 1  # the old copy was counted before
