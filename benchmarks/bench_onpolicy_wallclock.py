@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import queue
 import tempfile
 import time
 from pathlib import Path
@@ -70,7 +71,13 @@ def run_trpo(steps: int, seed: int, out: Path) -> float:
     child = ctx.Process(target=_trpo, args=(steps, seed, out, result))
     child.start()
     try:
-        return float(result.get(timeout=24 * 3600))
+        while True:
+            try:
+                return float(result.get(timeout=5.0))
+            except queue.Empty:
+                if not child.is_alive():
+                    raise RuntimeError(f"the TRPO process exited with code {child.exitcode} before it finished "
+                                       "(its traceback is above)") from None
     finally:
         child.join(60)
         if child.is_alive():
