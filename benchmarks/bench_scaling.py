@@ -2,8 +2,8 @@
 
 Each K: a Zenoh router process and K `pogrl actor` processes (the real service, `--connect` to the
 router, one torch thread each), started as `pogrl train` starts them. This process plays learner and
-scheduler on a client session: learner and scheduler liveliness tokens, the weights (COPOS's 2x32
-tanh Gaussian policy) published and served, a MixingState every 0.2 s that keeps the actors
+scheduler on a client session: learner and scheduler liveliness tokens, the weights (a 2x32
+tanh Gaussian policy, COPOS's size) published and served, a MixingState every 0.2 s that keeps the actors
 stepping, and a subscriber that decodes every chunk and counts its new rows. After every actor has
 sent a chunk and a warm-up, the new rows counted over `--seconds` are the aggregate actor rate.
 
@@ -192,7 +192,10 @@ def main() -> None:
     from pogrl.services.settings import build_config, dump_config
 
     counts = [int(k) for k in args.actors.split(",")]
-    config = build_config({"run_id": RUN, "task": args.task, "algo": "copos", "obs": "guided",
+    # PPO's config with the 2x32 tanh net of COPOS and unbounded policy lag: an on-policy actor without lag steps
+    # one batch per policy version, and this stand-in learner publishes only version 0
+    config = build_config({"run_id": RUN, "task": args.task, "algo": "ppo", "obs": "guided",
+                           "ppo": {"hidden": [32, 32], "activation": "tanh"}, "max_policy_lag": 10**9,
                            "envs_per_actor": args.envs, "steps": 10**12, "stats_interval_s": 5.0})
     results: dict[int, tuple[float, float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
