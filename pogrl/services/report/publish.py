@@ -2,9 +2,9 @@
 
 Per finished run: its resolved config.yaml, its summary.json and a thinned metrics.jsonl (every
 `every`-th learner iteration plus the last, only the curve's fields); cells.json of the grid.
-Checkpoints, policies and logs stay behind. A run directory already in the destination that is not a
-finished run of the source any more (a stale or renamed seed) is removed, so the published report
-counts exactly the source's runs.
+Checkpoints, policies and logs stay behind. A seed directory already in the destination, under one
+of the source's tasks, that is not a finished run of the source any more is removed, so the
+published report counts exactly the source's runs.
 """
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ def publish(directory: Path, dest: Path, every: int = 10) -> list[Path]:
         raise ValueError(f"every must be at least 1, got {every}")
     experiment = load_experiment(directory)
     written: list[Path] = []
-    kept = {dest / run.path.relative_to(directory) for group in experiment.groups for run in group.finished}
-    for stale in _run_directories(dest) - kept:
+    finished = [run.path.relative_to(directory) for group in experiment.groups for run in group.finished]
+    for stale in _seed_directories(dest, {path.parts[0] for path in finished}) - {dest / p for p in finished}:
         shutil.rmtree(stale)
     if (directory / CELLS_FILE).is_file():
         dest.mkdir(parents=True, exist_ok=True)
@@ -64,9 +64,7 @@ def publish(directory: Path, dest: Path, every: int = 10) -> list[Path]:
     return written
 
 
-def _run_directories(root: Path) -> set[Path]:
-    """Directories under root holding a run's summary or config (a published run), its report excluded."""
-    if not root.is_dir():
-        return set()
-    found = {path.parent for name in (SUMMARY_FILE, "config.yaml") for path in root.rglob(name)}
-    return {path for path in found if path != root and "report" not in path.relative_to(root).parts}
+def _seed_directories(root: Path, tasks: set[str]) -> set[Path]:
+    """Published runs (TASK/METHOD/seed-N) under root for the source's own tasks only: whatever else
+    lives in root (another experiment's tasks, the report) is not this publish's to remove."""
+    return {path for task in tasks for path in (root / task).glob("*/seed-*") if path.is_dir()}

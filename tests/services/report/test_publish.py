@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -43,10 +44,15 @@ def test_publishing_again_drops_runs_the_source_no_longer_has(experiment: Path, 
     (stale / "summary.json").write_text((dest / "hopper" / "copos-guided" / "seed-0" / "summary.json").read_text())
     (dest / "report").mkdir()
     (dest / "report" / "table.md").write_text("kept")
+    other = dest / "another-task" / "copos-guided" / "seed-0"  # another experiment's, published beside it
+    other.mkdir(parents=True)
+    (other / "summary.json").write_text("{}")
     before = rows(load_experiment(dest))
     publish(experiment, dest)
     assert not stale.exists()
     assert (dest / "report" / "table.md").read_text() == "kept"
+    assert (other / "summary.json").is_file()
+    shutil.rmtree(dest / "another-task")
     after = {(r.group.task, r.group.method): r.stat.n for r in rows(load_experiment(dest))}
     assert after == {(r.group.task, r.group.method): r.stat.n for r in rows(load_experiment(experiment))}
     assert sum(r.stat.n for r in before) == sum(after.values()) + 1  # the old copy was counted before
