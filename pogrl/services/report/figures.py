@@ -85,8 +85,32 @@ def learning_curves(experiment: Experiment, out: Path, rows: list[Row]) -> list[
     return written
 
 
+def _partial_baseline(experiment: Experiment, task: str, algo: str) -> Group | None:
+    """The same algorithm on the partial view alone (the paper's comparison in its N_MIX figure), if it ran."""
+    for group in experiment.groups:
+        if (group.task, group.algo, group.obs, group.peer) == (task, algo, "partial", None) and group.finished:
+            return group
+    return None
+
+
+def _draw_baseline(left: Any, right: Any, baseline: Group) -> None:
+    curve = group_curve(baseline)
+    if curve is not None:
+        left.plot(curve.x, curve.mean, color="grey", linestyle="--", label=f"{baseline.method} (n={curve.n})")
+        left.fill_between(curve.x, curve.low, curve.high, color="grey", alpha=0.15, linewidth=0)
+    stat = mean_se([v for r in baseline.finished if (v := r.value) is not None])
+    if stat.mean is not None:
+        right.axhline(stat.mean, color="grey", linestyle="--", label=f"{baseline.method}, mean ± s.e.")
+        if stat.se:
+            right.axhspan(stat.mean - stat.se, stat.mean + stat.se, color="grey", alpha=0.15, linewidth=0)
+        right.legend(fontsize=7)
+
+
 def sensitivity(experiment: Experiment, out: Path) -> list[Path]:
-    """Per task and algorithm with guided runs at two or more N_MIX: curves and final value against N_MIX."""
+    """Per task and algorithm with guided runs at two or more N_MIX: curves and final value against N_MIX.
+
+    The same algorithm on the partial view alone, where the experiment ran it, is drawn beside them.
+    """
     by_key: dict[tuple[str, str, str | None], list[Group]] = defaultdict(list)
     for group in experiment.groups:
         if group.obs == "guided" and group.n_mix is not None and group.finished:
@@ -113,6 +137,9 @@ def sensitivity(experiment: Experiment, out: Path) -> list[Path]:
                 xs.append(fraction)
                 means.append(stat.mean)
                 errors.append(stat.se or 0.0)
+        baseline = _partial_baseline(experiment, task, algo)
+        if baseline is not None:
+            _draw_baseline(left, right, baseline)
         left.set_xlabel("environment steps (global samples)")
         left.set_ylabel(_ylabel(groups))
         left.set_title(f"{task}, {algo}-guided: learning curves per N_MIX", fontsize=9)

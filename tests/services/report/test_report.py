@@ -124,3 +124,16 @@ def test_cli_report_and_experiment_commands(experiment: Path, tmp_path: Path) ->
     assert result.exit_code == 2
     assert "cell cartpole/ppo-full/seed-0" in result.output
     assert "steps" in result.output
+
+
+def test_sensitivity_figure_takes_the_partial_baseline_of_its_own_algorithm(experiment: Path) -> None:
+    from pogrl.services.report.figures import _partial_baseline
+
+    loaded = load_experiment(experiment)
+    assert _partial_baseline(loaded, "hopper", "copos") is None  # only SB3's PPO ran partial: not a baseline
+    for seed, value in enumerate([0.5, 1.5]):
+        write_run(experiment, "hopper", "copos-partial", seed, value)
+    baseline = _partial_baseline(load_experiment(experiment), "hopper", "copos")
+    assert baseline is not None
+    assert (baseline.method, len(baseline.finished)) == ("copos-partial", 2)
+    assert _partial_baseline(load_experiment(experiment), "hopper", "trpo") is None
