@@ -22,7 +22,12 @@ CURVE_FIELDS = ("iteration", "global_samples", "mix/p_partial", "return_last40",
 
 
 def thin_metrics(lines: list[str], every: int) -> list[str]:
-    """Every `every`-th parseable record and the last one, keeping only CURVE_FIELDS."""
+    """Every `every`-th parseable record and the last one, keeping only CURVE_FIELDS.
+
+    Records that all carry an integer iteration are kept by it (iterations 1, 1 + every, ...), so
+    thinning a thinned file changes nothing: a published run copied back into runs/ and published
+    again keeps its curve.
+    """
     records = []
     for line in lines:
         try:
@@ -31,7 +36,12 @@ def thin_metrics(lines: list[str], every: int) -> list[str]:
             continue
         if isinstance(record, dict):
             records.append(record)
-    kept = [r for i, r in enumerate(records) if i % every == 0 or i == len(records) - 1]
+    iterations = [r.get("iteration") for r in records]
+    if all(isinstance(i, int) and not isinstance(i, bool) for i in iterations):
+        keys = [int(i) - 1 for i in iterations]  # type: ignore[arg-type]
+    else:
+        keys = list(range(len(records)))
+    kept = [r for i, (r, key) in enumerate(zip(records, keys)) if key % every == 0 or i == len(records) - 1]
     return [json.dumps({k: r[k] for k in CURVE_FIELDS if k in r}) for r in kept]
 
 

@@ -21,6 +21,19 @@ def test_thinning_keeps_every_kth_record_and_the_last_with_curve_fields_only() -
     assert all(set(r) <= set(CURVE_FIELDS) for r in kept)
 
 
+def test_thinning_a_thinned_file_changes_nothing() -> None:
+    lines = [json.dumps({"iteration": i, "global_samples": 10 * i}) for i in range(1, 600)]
+    once = thin_metrics(lines, 10)
+    assert thin_metrics(once, 10) == once
+    assert len(once) == 61  # 1, 11, ..., 591 and the last, 599
+
+
+def test_records_without_iterations_are_thinned_by_position() -> None:
+    lines = [json.dumps({"global_samples": 10 * i}) for i in range(25)]
+    kept = [json.loads(line)["global_samples"] for line in thin_metrics(lines, 10)]
+    assert kept == [0, 100, 200, 240]
+
+
 def test_a_published_copy_reports_the_same_table(experiment: Path, tmp_path: Path) -> None:  # noqa: F811
     dest = tmp_path / "published"
     (experiment / "hopper" / "copos-guided" / "seed-0" / "policy.pt").write_bytes(b"weights")
