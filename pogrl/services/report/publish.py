@@ -41,7 +41,8 @@ def thin_metrics(lines: list[str], every: int) -> list[str]:
         keys = [int(i) - 1 for i in iterations]  # type: ignore[arg-type]
     else:
         keys = list(range(len(records)))
-    kept = [r for i, (r, key) in enumerate(zip(records, keys)) if key % every == 0 or i == len(records) - 1]
+    last = len(records) - 1
+    kept = [r for i, (r, key) in enumerate(zip(records, keys, strict=True)) if key % every == 0 or i == last]
     return [json.dumps({k: r[k] for k in CURVE_FIELDS if k in r}) for r in kept]
 
 
