@@ -97,6 +97,16 @@ def prepare(run_dir: Path, config: RunConfig, state: CellState) -> None:
         dump_config(config, run_dir / CONFIG_FILE)
 
 
+def still_to_run(item: CellResult, out: Path, resume: bool) -> bool:
+    """Look at the cell's directory again just before starting it: a run that finished since the grid
+    was read (another runner, or a run copied in) is skipped instead of wiped."""
+    item.state = cell_state(out / item.cell.path, item.cell.config, resume)
+    if item.state is CellState.DONE:
+        item.status = "skipped"
+        return False
+    return True
+
+
 def train_command(run_dir: Path, resume: bool) -> list[str]:
     """The child for one cell: `pogrl train` on its config (or resuming its directory)."""
     where = ["--resume", str(run_dir)] if resume else ["--config", str(run_dir / CONFIG_FILE)]
@@ -146,13 +156,31 @@ class GridResult:
 
 
 def write_grid_files(grid: GridConfig, cells: Sequence[Cell], out: Path) -> None:
-    """The grid as given and the expanded cells, for `pogrl report` and for a later resume."""
+    """The grid as given and the expanded cells, for `pogrl report` and for a later resume.
+
+    Cells listed by an earlier run of the same experiment (same name) into this directory stay
+    listed: a grid narrowed to a few cells and run into it adds to the experiment, it does not hide
+    the rest of it from the report.
+    """
     out.mkdir(parents=True, exist_ok=True)
     (out / GRID_FILE).write_text(yaml.safe_dump(grid.model_dump(mode="json"), sort_keys=False))
-    records = {"name": grid.name, "cells": [cell.record() for cell in cells]}
+    listed = [cell.record() for cell in cells]
+    paths = {record["path"] for record in listed}
+    kept = [r for r in _earlier_cells(out, grid.name) if r["path"] not in paths]
+    records = {"name": grid.name, "cells": listed + kept}
     tmp = out / (CELLS_FILE + ".tmp")
     tmp.write_text(json.dumps(records, indent=2) + "\n")
     os.replace(tmp, out / CELLS_FILE)
+
+
+def _earlier_cells(out: Path, name: str) -> list[dict[str, Any]]:
+    try:
+        earlier = json.loads((out / CELLS_FILE).read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(earlier, dict) or earlier.get("name") != name or not isinstance(earlier.get("cells"), list):
+        return []
+    return [r for r in earlier["cells"] if isinstance(r, dict) and isinstance(r.get("path"), str)]
 
 
 def _tail(path: Path, chars: int = 2000) -> str:
@@ -235,9 +263,9 @@ def run_grid(
     bar = tqdm(total=total, disable=not progress, unit="step", unit_scale=True, desc=grid.name, dynamic_ncols=True)
     try:
         if in_process or run_cell is not None:
-            _run_inline(result, todo, out, run_cell or _in_process, bar, retries)
+            _run_inline(result, todo, out, run_cell or _in_process, bar, retries, resume)
         else:
-            _run_children(result, todo, out, parallel, bar, retries)
+            _run_children(result, todo, out, parallel, bar, retries, resume)
     finally:
         bar.close()
     return result
@@ -253,10 +281,14 @@ def _show(bar: tqdm[Any], result: GridResult, running: dict[Path, CellResult] | 
 
 
 def _run_inline(
-    result: GridResult, todo: list[CellResult], out: Path, run_cell: RunCell, bar: tqdm[Any], retries: int
+    result: GridResult, todo: list[CellResult], out: Path, run_cell: RunCell, bar: tqdm[Any], retries: int,
+    resume: bool,
 ) -> None:
     _show(bar, result)
     for item in todo:
+        if not still_to_run(item, out, resume):
+            _show(bar, result)
+            continue
         for attempt in range(retries + 1):
             if attempt:
                 item.state = CellState.FRESH
@@ -279,7 +311,8 @@ def _run_inline(
 
 
 def _run_children(
-    result: GridResult, todo: list[CellResult], out: Path, parallel: int, bar: tqdm[Any], retries: int
+    result: GridResult, todo: list[CellResult], out: Path, parallel: int, bar: tqdm[Any], retries: int,
+    resume: bool,
 ) -> None:
     done: queue.Queue[_Child] = queue.Queue()
     pending = list(todo)
@@ -289,6 +322,8 @@ def _run_children(
         while pending or running:
             while pending and len(running) < parallel:
                 item = pending.pop(0)
+                if attempts[id(item)] == 0 and not still_to_run(item, out, resume):
+                    continue
                 run_dir = out / item.cell.path
                 prepare(run_dir, item.cell.config, item.state)
                 item.status = "running"

@@ -81,6 +81,41 @@ def test_a_finished_run_with_another_config_is_set_aside_and_rerun(tmp_path: Pat
     assert (tmp_path / "cartpole/ppo-guided/seed-0.stale-1/summary.json").exists()
 
 
+def test_a_cell_finished_elsewhere_while_the_grid_ran_is_skipped_not_wiped(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=2))
+    cells = expand(grid)
+    other = FakeTrain()
+
+    class FinishesSeedOneMeanwhile(FakeTrain):
+        def __call__(self, config: RunConfig, run_dir: Path, resume: bool) -> dict[str, Any]:
+            if config.seed == 0:  # another runner (or a copy from docs/results) finishes seed 1 meanwhile
+                seed_one = tmp_path / cells[1].path
+                seed_one.mkdir(parents=True)
+                (seed_one / "config.yaml").write_text((run_dir / "config.yaml").read_text().replace(
+                    "seed: 0", "seed: 1").replace(".s0", ".s1"))
+                other(cells[1].config, seed_one, False)
+            return super().__call__(config, run_dir, resume)
+
+    fake = FinishesSeedOneMeanwhile()
+    result = run_grid(grid, cells, tmp_path, progress=False, run_cell=fake)
+    assert fake.calls == [(0, False)]
+    assert [r.status for r in result.results] == ["finished", "skipped"]
+    assert (tmp_path / cells[1].path / "summary.json").exists()
+
+
+def test_a_narrowed_grid_run_into_the_same_directory_keeps_the_other_cells_listed(tmp_path: Path) -> None:
+    grid = parse_grid(tiny_grid(seeds=2))
+    run_grid(grid, expand(grid), tmp_path, progress=False, run_cell=FakeTrain())
+    narrowed = parse_grid({**tiny_grid(seeds=2), "axes": {**tiny_grid()["axes"], "seeds": [1, 2]}})
+    run_grid(narrowed, expand(narrowed), tmp_path, progress=False, run_cell=FakeTrain())
+    listed = [c["path"] for c in json.loads((tmp_path / CELLS_FILE).read_text())["cells"]]
+    assert sorted(listed) == [f"cartpole/ppo-guided/seed-{s}" for s in range(3)]
+    other = parse_grid({**tiny_grid(seeds=1), "name": "another"})
+    run_grid(other, expand(other), tmp_path, progress=False, run_cell=FakeTrain())
+    assert [c["path"] for c in json.loads((tmp_path / CELLS_FILE).read_text())["cells"]] == [
+        "cartpole/ppo-guided/seed-0"]  # another experiment's listing replaces it
+
+
 def test_in_process_with_parallel_is_refused(tmp_path: Path) -> None:
     grid = parse_grid(tiny_grid())
     with pytest.raises(ValueError, match="parallel 1"):
