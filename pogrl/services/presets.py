@@ -1,12 +1,14 @@
 """Per-task algorithm settings from the paper and the lab's scripts, filled in where a run config is silent.
 
 As the paper's supplementary table, COPOS and TRPO take batches of 2000 steps on the MuJoCo tasks
-(5000 elsewhere, their default). On RockSample the lab's COPOS script uses a KL bound and an
-entropy bound of 0.005 (the paper's table: 0.01), which keeps the policy exploring long enough to
-find rock sampling (docs/results/README.md), and its boards run fastest as one actor process
-stepping 32 boards at once (`benchmarks/`: the learner and that actor then take one core each on a
-2-core machine; more actor processes only compete with the learner). A field the user sets always
-wins; the resolved values are written to the run's config.yaml.
+(5000 elsewhere, their default). COPOS keeps the paper's table bounds everywhere (KL and discrete
+entropy 0.01): the lab's RockSample script used 0.005, which makes more seeds find rock sampling,
+but as much on the partial view alone as with guidance (docs/results/README.md, 2026-12-17), so it
+is a choice to make with `copos: {kl: 0.005, entropy_bound_discrete: 0.005}`, not a default.
+RockSample's boards run fastest as one actor process stepping 32 boards at once (`benchmarks/`:
+the learner and that actor then take one core each on a 2-core machine; more actor processes only
+compete with the learner). A field the user sets always wins; the resolved values are written to
+the run's config.yaml.
 """
 
 from __future__ import annotations
@@ -19,7 +21,6 @@ Preset = dict[str, Any]  # run-config section -> fields, or a top-level field ->
 
 _MUJOCO_BATCH: Preset = {"copos": {"batch_steps": 2000}, "trpo": {"batch_steps": 2000}}
 _ROCKSAMPLE: Preset = {
-    "copos": {"kl": 0.005, "entropy_bound_discrete": 0.005},
     "actors": 1,
     "envs_per_actor": 32,
 }

@@ -60,8 +60,8 @@ copos:
   activation: tanh
   critic_view: same
   obs_norm: true
-  kl: 0.005
-  entropy_bound_discrete: 0.005
+  kl: 0.01
+  entropy_bound_discrete: 0.01
   entropy_bound_continuous: auto
   total_steps: null
   cg_iters: 10
