@@ -65,7 +65,14 @@ class OnPolicyLearner(LearnerCore):
 
     def ingest(self, chunk: TrajectoryChunk) -> None:
         """Take a decoded chunk; raises ProtocolError (duplicate, policy_lag, not_accepting) when it is
-        not trained on."""
+        not trained on.
+
+        A chunk that arrives once the budget is spent was stepped after the run's last sample: it is
+        dropped before its episodes are counted, so how many of them reach the learner before the last
+        update (a race) cannot change the run's final returns.
+        """
+        if self.counters.accepted_samples >= self.target_samples:
+            raise self.drop("not_accepting", f"chunk {chunk.actor_id}/{chunk.seq} arrived with the budget spent")
         self.admit(chunk)
         lag = self.check_lag(chunk)
         if not self.accepting:

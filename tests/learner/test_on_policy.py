@@ -301,6 +301,20 @@ def test_episode_return_counted_once_across_chunks(make_episode: Callable[..., A
     assert learner.reports_discounted
 
 
+def test_episodes_stepped_after_the_budget_do_not_count(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=8, discount=0.5)
+    learner.ingest(make_episode(9, seed=1, seq=0, episode_id=0, max_rows=9, rewards=[1] * 9).chunks[0])
+    assert learner.counters.accepted_samples == 9  # the budget is spent, the last batch not yet trained
+    before = (learner.episodes.completed, learner.episodes.mean_return())
+    with pytest.raises(ProtocolError) as info:  # an episode the actor finished after the last sample
+        learner.ingest(make_episode(2, seed=2, seq=1, episode_id=1, rewards=[50, 50]).chunks[0])
+    assert info.value.reason == "not_accepting"
+    assert learner.counters.dropped["not_accepting"] == 1
+    assert (learner.episodes.completed, learner.episodes.mean_return()) == before == (1, 9.0)
+    learner.update()
+    assert learner.done
+
+
 # --- asymmetric critic ------------------------------------------------------------------------------
 
 
