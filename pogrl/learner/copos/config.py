@@ -8,6 +8,8 @@ from typing import Literal
 
 from pogrl.learner.views import CriticView
 
+OMEGA_MIN_EXACT = -100.0  # the reference's bound on omega for Gaussian policies (eta_omega_dual.py)
+
 
 @dataclass(frozen=True)
 class COPOSConfig:
@@ -21,6 +23,8 @@ class COPOSConfig:
     kl: float = 0.01  # epsilon: bound on the mean KL(old || new)
     entropy_bound_discrete: float | Literal["auto"] = 0.01  # beta_H: H_new >= H_old - beta_H (paper table)
     entropy_bound_continuous: float | Literal["auto"] = "auto"  # "auto": 2 * H_init / iterations (reference)
+    entropy_exact_continuous: bool = False  # True: the reference's Gaussian dual (omega >= -100), an equality
+    # H_new = H_old - beta_H, so "auto" walks the entropy from H_init to -H_init; False: H_new >= H_old - beta_H
     total_steps: int | None = None  # planned training samples; iterations = ceil(total_steps / batch_steps)
     cg_iters: int = 10  # conjugate-gradient iterations for w = F^-1 g
     cg_damping: float = 0.1  # added to the Fisher-vector product: (F + damping I) v
@@ -71,6 +75,10 @@ class COPOSConfig:
 
     def rounds(self, discrete: bool) -> int:
         return self.eta_search_rounds if self.eta_search_rounds is not None else (1 if discrete else 2)
+
+    def omega_min(self, discrete: bool) -> float:
+        """The entropy multiplier's lower bound: below 0 the entropy bound also pushes the entropy down."""
+        return OMEGA_MIN_EXACT if self.entropy_exact_continuous and not discrete else 0.0
 
     def dual_start(self, discrete: bool) -> tuple[float, float]:
         eta = self.init_eta if self.init_eta is not None else (1.0 if discrete else 0.5)

@@ -88,11 +88,13 @@ def gaussian_eta_floor(t: GaussianTerms) -> float:
 
 
 def solve_dual(fn: DualFn, start: tuple[float, float], eta_floor: float = 1e-12, fixed_eta: float | None = None,
-               with_omega: bool = True) -> tuple[float, float]:
-    """Minimise the dual with SLSQP: bounds eta > eta_floor, omega >= 0.
+               with_omega: bool = True, omega_min: float = 0.0) -> tuple[float, float]:
+    """Minimise the dual with SLSQP: bounds eta > eta_floor, omega >= omega_min.
 
     `fixed_eta` holds eta and fits omega only (the reference's omega re-fit after the eta line
-    search); `with_omega=False` (no entropy bound) holds omega at 0 and fits eta only.
+    search); `with_omega=False` (no entropy bound) holds omega at 0 and fits eta only. A negative
+    `omega_min` turns the entropy bound into an equality wherever the unconstrained step would keep
+    more entropy (the reference's Gaussian dual); eta + omega stays positive.
     """
     eta0 = max(start[0], 2.0 * eta_floor)
     omega0 = start[1] if with_omega else 0.0
@@ -109,9 +111,9 @@ def solve_dual(fn: DualFn, start: tuple[float, float], eta_floor: float = 1e-12,
             value, grad = guarded(np.array([fixed_eta, y[0]]))
             return value, grad[1:]
 
-        res = scipy.optimize.minimize(of_omega, [omega0], method="SLSQP", jac=True, bounds=[(0.0, None)],
+        res = scipy.optimize.minimize(of_omega, [omega0], method="SLSQP", jac=True, bounds=[(omega_min, None)],
                                       options={"ftol": 1e-16})
-        return fixed_eta, float(res.x[0])
+        return fixed_eta, _keep_tau_positive(fixed_eta, float(res.x[0]))
     if not with_omega:
 
         def of_eta(y: np.ndarray) -> tuple[float, np.ndarray]:
@@ -122,5 +124,10 @@ def solve_dual(fn: DualFn, start: tuple[float, float], eta_floor: float = 1e-12,
                                       options={"ftol": 1e-12})
         return float(res.x[0]), 0.0
     res = scipy.optimize.minimize(guarded, [eta0, omega0], method="SLSQP", jac=True,
-                                  bounds=[(eta_floor, None), (0.0, None)], options={"ftol": 1e-12})
-    return float(res.x[0]), float(res.x[1])
+                                  bounds=[(eta_floor, None), (omega_min, None)], options={"ftol": 1e-12})
+    return float(res.x[0]), _keep_tau_positive(float(res.x[0]), float(res.x[1]))
+
+
+def _keep_tau_positive(eta: float, omega: float) -> float:
+    """omega, raised where eta + omega <= 0 (the reference: omega = 1e-6 - eta)."""
+    return omega if eta + omega > 0 else 1e-6 - eta

@@ -2,9 +2,11 @@
 
 1. natural gradient w = F^-1 g on the compatible parameters [beta, theta] (CG, damped, subsampled);
 2. split w into w_theta (log-linear last layer) and w_beta (hidden layers);
-3. minimise the dual over (eta, omega) with SLSQP (eta floored, see COPOSConfig.eta_floor_fraction);
+3. minimise the dual over (eta, omega) with SLSQP (eta floored, see COPOSConfig.eta_floor_fraction;
+   omega >= 0, or >= -100 with entropy_exact_continuous on a Gaussian policy, as the reference);
 4. per round (1 discrete, 2 Gaussian): line search on eta, then re-fit omega with eta held (the
-   line search also refuses entropies below H_old - beta_h unless entropy_in_line_search is off);
+   line search also refuses entropies below H_old - beta_h unless entropy_in_line_search is off or
+   the entropy target is exact);
 5. theta = (eta theta_old + w_theta) / (eta + omega), beta = beta_old + w_beta / eta.
 
 Acceptance (the reference applies step 5 unchecked, even after a rejected line search): the final
@@ -67,7 +69,8 @@ def copos_policy_step(comp: DiscreteCompatible | GaussianCompatible, batch: Roll
     shs = 0.5 * torch.dot(nat.w, nat.fvp(nat.w)).item()  # quadratic KL of the plain step w, times eps / eta^2
     if math.isfinite(shs) and shs > 0:
         eta_floor = max(eta_floor, config.eta_floor_fraction * math.sqrt(shs / eps))
-    eta, omega = solve_dual(dual, start, eta_floor, with_omega=with_omega)
+    omega_min = config.omega_min(discrete)
+    eta, omega = solve_dual(dual, start, eta_floor, with_omega=with_omega, omega_min=omega_min)
     timings["time/dual_s"] += time.perf_counter() - started
 
     w_theta, w_beta = comp.split(nat.w)
@@ -76,9 +79,12 @@ def copos_policy_step(comp: DiscreteCompatible | GaussianCompatible, batch: Roll
     def params_for(eta: float, omega: float) -> torch.Tensor:
         return comp.join((eta * theta0 + w_theta) / (eta + omega), beta0 + w_beta / eta)
 
+    # with an exact entropy target the line search judges the KL only, as the reference does
+    entropy_floor_in_search = config.entropy_in_line_search and beta_h > 0 and omega_min >= 0
+
     def search_judge(x: torch.Tensor) -> tuple[float, float]:
         surr, kl, entropy = judge(x)
-        if config.entropy_in_line_search and beta_h > 0 and entropy < problem.old_entropy - beta_h:
+        if entropy_floor_in_search and entropy < problem.old_entropy - beta_h:
             return surr, math.inf  # an entropy violation: a larger eta (a smaller step) is needed
         return surr, kl
 
@@ -93,7 +99,8 @@ def copos_policy_step(comp: DiscreteCompatible | GaussianCompatible, batch: Roll
             searched = (search.params, search.eta, omega)
         timings["time/line_search_s"] += time.perf_counter() - started
         started = time.perf_counter()
-        eta, omega = solve_dual(dual, (search.eta, start[1]), eta_floor, fixed_eta=search.eta, with_omega=with_omega)
+        eta, omega = solve_dual(dual, (search.eta, start[1]), eta_floor, fixed_eta=search.eta, with_omega=with_omega,
+                                omega_min=omega_min)
         timings["time/dual_s"] += time.perf_counter() - started
 
     tolerance = config.final_tolerance

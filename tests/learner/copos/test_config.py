@@ -51,3 +51,10 @@ def test_state_dict_round_trip() -> None:
     assert b.entropy_bound == a.entropy_bound
     for (name, x), (_, y) in zip(a.model.state_dict().items(), b.model.state_dict().items(), strict=True):
         torch.testing.assert_close(x, y, msg=name)
+
+
+def test_exact_entropy_target_frees_omega_for_gaussian_policies_only() -> None:
+    exact = COPOSConfig(entropy_exact_continuous=True)
+    assert exact.omega_min(discrete=False) == -100.0
+    assert exact.omega_min(discrete=True) == 0.0
+    assert COPOSConfig().omega_min(discrete=False) == 0.0

@@ -145,3 +145,33 @@ def test_gaussian_dual_refuses_a_non_positive_precision() -> None:
     value, grad = gaussian_dual(np.array([0.5, 0.1]), terms, 1.0, EPS, 0.01)
     assert value == 1e6
     assert not grad.any()
+
+
+def _variance_growing_terms() -> GaussianTerms:
+    """w_prec < 0: the unconstrained step widens the policy, so an inequality bound is slack."""
+    terms = _gaussian_terms(seed=3)
+    return GaussianTerms(terms.phi, terms.kt, terms.prec, -0.2 * terms.prec, terms.w_ktprec * 0.01, terms.wa * 0.01)
+
+
+def test_a_slack_entropy_bound_leaves_omega_at_zero() -> None:
+    terms = _variance_growing_terms()
+    entropy, beta_h = _gaussian_entropy(terms.prec), 0.05
+    eta, omega = solve_dual(lambda x: gaussian_dual(x, terms, entropy, EPS, beta_h), (0.5, 2.0),
+                            gaussian_eta_floor(terms))
+    new_prec = (eta * terms.prec + terms.w_prec) / (eta + omega)
+    assert omega == pytest.approx(0.0, abs=1e-8)
+    assert _gaussian_entropy(new_prec) > entropy - beta_h + 1e-3
+
+
+def test_an_exact_entropy_target_pushes_the_entropy_down_by_beta() -> None:
+    """The reference's omega >= -100: a negative omega sharpens the policy to H_old - beta_h."""
+    terms = _variance_growing_terms()
+    entropy, beta_h = _gaussian_entropy(terms.prec), 0.05
+    fn = lambda x: gaussian_dual(x, terms, entropy, EPS, beta_h)  # noqa: E731
+    eta, omega = solve_dual(fn, (0.5, 2.0), gaussian_eta_floor(terms), omega_min=-100.0)
+    new_prec = (eta * terms.prec + terms.w_prec) / (eta + omega)
+    assert omega < 0 < eta + omega
+    assert _gaussian_entropy(new_prec) == pytest.approx(entropy - beta_h, abs=1e-5)
+    held, refit = solve_dual(fn, (0.5, 2.0), gaussian_eta_floor(terms), fixed_eta=eta, omega_min=-100.0)
+    assert held == eta
+    assert refit == pytest.approx(omega, rel=1e-4)

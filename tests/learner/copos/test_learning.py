@@ -3,6 +3,8 @@ a continuous bandit in the default suite, Pendulum behind the slow marker."""
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 import torch
 
@@ -44,6 +46,26 @@ def test_continuous_copos_learns_a_bandit() -> None:
     assert sum(m["trust/rejected"] for m in history) < 5
     for m in history:
         assert m["trust/rejected"] == 1.0 or m["policy/kl"] <= TOLERANCE * algo.config.kl
+
+
+def _spread_reward(actions: torch.Tensor, inputs: torch.Tensor) -> torch.Tensor:
+    """Rewards distance from the bandit's target: the gradient asks for more variance."""
+    return -bandit.penalty(actions, inputs)
+
+
+@pytest.mark.parametrize("exact", [False, True])
+def test_exact_entropy_target_walks_the_entropy_down_even_against_the_gradient(exact: bool) -> None:
+    """The reference's Gaussian schedule: H falls by beta_H per update; an inequality bound is slack here."""
+    torch.manual_seed(0)
+    config = COPOSConfig(batch_steps=1000, hidden=(16,), entropy_bound_continuous=0.02, entropy_exact_continuous=exact)
+    history = bandit.run(COPOS(bandit.LAYOUT, config), iterations=6, reward=_spread_reward)
+    assert all(m["trust/rejected"] == 0.0 for m in history)
+    entropies = [m["policy/entropy"] for m in history]
+    steps = [after - before for before, after in itertools.pairwise(entropies)]
+    if exact:
+        assert steps == pytest.approx([-0.02] * len(steps), abs=1e-3)
+    else:
+        assert all(step > 0 for step in steps)  # the policy widens, as the gradient asks
 
 
 @pytest.mark.slow

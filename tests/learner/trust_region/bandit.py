@@ -6,6 +6,8 @@ one step per episode, so the advantage is the reward minus its batch mean.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import torch
 
 from pogrl.actor.history import HistoryLayout
@@ -30,7 +32,13 @@ def mean_error(algo: OnPolicyAlgorithm, inputs: torch.Tensor) -> float:
         return float((algo.policy.distribution(inputs).mean - target(inputs)).pow(2).mean())
 
 
-def run(algo: OnPolicyAlgorithm, iterations: int, n: int = 1000, seed: int = 0) -> list[dict[str, float]]:
+def penalty(actions: torch.Tensor, inputs: torch.Tensor) -> torch.Tensor:
+    """The bandit's reward: -(a - s_0 / 2)^2."""
+    return -(actions - target(inputs)).pow(2).sum(dim=1)
+
+
+def run(algo: OnPolicyAlgorithm, iterations: int, n: int = 1000, seed: int = 0,
+        reward: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] = penalty) -> list[dict[str, float]]:
     gen = torch.Generator().manual_seed(seed)
     history = []
     for _ in range(iterations):
@@ -39,7 +47,7 @@ def run(algo: OnPolicyAlgorithm, iterations: int, n: int = 1000, seed: int = 0) 
             dist = algo.policy.distribution(inputs)
             actions = dist.mean + dist.stddev * torch.randn(dist.mean.shape, generator=gen)
             log_probs = dist.log_prob(actions)
-        rewards = -(actions - target(inputs)).pow(2).sum(dim=1)
+        rewards = reward(actions, inputs)
         advantages = rewards - rewards.mean()
         batch = RolloutBatch(inputs, actions, log_probs, advantages, rewards, torch.zeros(n),
                              torch.zeros(n, dtype=torch.bool))
