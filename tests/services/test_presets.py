@@ -14,12 +14,16 @@ def test_rocksample_takes_the_paper_trust_region_and_mujoco_the_paper_batch() ->
     assert (rock.copos.kl, rock.copos.entropy_bound_discrete, rock.copos.batch_steps) == (0.01, 0.01, 5000)
     hopper = build_config({"task": "hopper", "algo": "trpo"})
     assert (hopper.trpo.batch_steps, hopper.copos.batch_steps) == (2000, 2000)
+    assert hopper.copos.entropy_exact_continuous
+    assert not rock.copos.entropy_exact_continuous
     assert build_config({"task": "cartpole"}).copos == COPOSConfig()
 
 
 def test_a_field_the_user_sets_wins_and_the_rest_of_the_preset_stays() -> None:
     config = build_config({"task": "hopper", "copos": {"kl": 0.02, "vf_iters": 3}})
     assert (config.copos.kl, config.copos.batch_steps, config.copos.vf_iters) == (0.02, 2000, 3)
+    pinned = build_config({"task": "hopper", "copos": {"entropy_exact_continuous": False}})
+    assert not pinned.copos.entropy_exact_continuous
 
 
 def test_rocksample_runs_one_actor_of_32_boards_unless_told_otherwise() -> None:

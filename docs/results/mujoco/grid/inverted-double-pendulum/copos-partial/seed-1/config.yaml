@@ -63,6 +63,7 @@ copos:
   kl: 0.01
   entropy_bound_discrete: 0.01
   entropy_bound_continuous: auto
+  entropy_exact_continuous: false
   total_steps: null
   cg_iters: 10
   cg_damping: 0.1
