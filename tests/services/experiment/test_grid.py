@@ -118,9 +118,24 @@ def test_the_paper_grids_expand_with_the_paper_budgets() -> None:
     assert {c.config.steps for c in table1 if c.task == "noisy-lunarlander"} == {5_000_000}
 
 
-@pytest.mark.parametrize("name", ["quick-table1", "quick-table2", "quick-nmix", "nmix-sensitivity"])
+@pytest.mark.parametrize("name", sorted(path.stem for path in EXPERIMENTS.glob("*.yaml")))
 def test_every_example_grid_is_valid(name: str) -> None:
-    cells = expand(load_grid(EXPERIMENTS / f"{name}.yaml"))
+    cells = expand(load_grid(EXPERIMENTS / f"{name}.yaml"), check=not name.startswith("table"))
     assert cells
     if name.startswith("quick"):
         assert sum(c.config.steps for c in cells) <= 60_000
+
+
+def test_sac_grid_runs_both_mixing_modes_on_the_same_seeds() -> None:
+    cells = expand(load_grid(EXPERIMENTS / "sac-mujoco.yaml"), check=False)
+    modes = {(c.task, c.obs, c.config.sac.replay_mode) for c in cells if c.seed == 0}
+    assert modes == {(task, obs, mode) for task in ("hopper", "halfcheetah")
+                     for obs, mode in (("partial", "insert"), ("guided", "insert"), ("guided", "sample"))}
+    for schedule in (c.config.make_schedule() for c in cells if c.obs == "guided"):
+        assert schedule.p_partial(25_000) == pytest.approx(0.5) and schedule.p_partial(50_000) == 1.0
+
+
+def test_lunarlander_grid_has_no_guided_trpo() -> None:
+    cells = expand(load_grid(EXPERIMENTS / "lunarlander-copos.yaml"), check=False)
+    assert {(c.algo, c.obs) for c in cells} == {("copos", "partial"), ("copos", "guided"), ("trpo", "partial")}
+    assert {c.config.steps for c in cells} == {5_000_000}
