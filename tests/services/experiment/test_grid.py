@@ -132,7 +132,8 @@ def test_sac_grid_runs_both_mixing_modes_on_the_same_seeds() -> None:
     assert modes == {(task, obs, mode) for task in ("hopper", "halfcheetah")
                      for obs, mode in (("partial", "insert"), ("guided", "insert"), ("guided", "sample"))}
     for schedule in (c.config.make_schedule() for c in cells if c.obs == "guided"):
-        assert schedule.p_partial(25_000) == pytest.approx(0.5) and schedule.p_partial(50_000) == 1.0
+        assert schedule.p_partial(25_000) == pytest.approx(0.5)
+        assert schedule.p_partial(50_000) == 1.0
 
 
 def test_lunarlander_grid_has_no_guided_trpo() -> None:
