@@ -1,4 +1,4 @@
-# The LunarLander-POMDP row of Table II (and COPOS on the full view, Table I) at the paper's budget:
+# The LunarLander-POMDP row of Table II at the paper's budget:
 # COPOS partial, COPOS-guided (N_MIX half the budget) and TRPO partial, 5M steps, 5 seeds,
 # seed-major (a grid cut short has whole seeds). One actor stepping 32 landers: a cell then takes
 # about 25 minutes beside another on 2 cores (8 landers: about 30).
