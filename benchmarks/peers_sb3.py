@@ -122,6 +122,7 @@ def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: b
 
 def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, history: int, quick: bool,
             log_every: int) -> dict[str, Any] | None:
+    import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
     run_dir = out / task / f"sb3-{algo}-{view}" / f"seed-{seed}"
@@ -149,6 +150,7 @@ def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, h
     library = "sb3-contrib" if algo in ("trpo", "ppo-lstm") else "stable-baselines3"
     summary = {"task": task, "algo": algo, "obs": view, "seed": seed, "steps": steps, "peer": "sb3",
                "library": f"{library} {version(library)}", "history_length": length,
+               "torch_threads": torch.get_num_threads(),
                "wall_s": time.monotonic() - started, **env.record()}
     (run_dir / "config.json").write_text(json.dumps({"task": task, "algo": algo, "view": view, "seed": seed,
                                                      "steps": steps, "quick": quick, "gym_id": GYM_IDS[task]}))
@@ -168,7 +170,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--history-length", type=int, default=4)
     parser.add_argument("--log-every", type=int, default=1000, help="samples between metrics lines")
     parser.add_argument("--quick", action="store_true", help="tiny rollouts and networks (smoke tests)")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch threads (as our processes' torch_threads; more threads than free cores "
+                             "made SB3 PPO 5x slower beside two training runs on 2 cores)")
     args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
     for task in args.tasks.split(","):
         if task not in GYM_IDS:
             parser.error(f"unknown task {task!r}; one of {sorted(GYM_IDS)}")

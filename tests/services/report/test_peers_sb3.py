@@ -24,6 +24,7 @@ def test_peers_write_the_experiment_layout_and_report_reads_them(tmp_path: Path)
     summary = json.loads((tmp_path / "rocksample-4-4/sb3-ppo-partial/seed-0/summary.json").read_text())
     assert summary["peer"] == "sb3"
     assert summary["global_samples"] == 256
+    assert summary["torch_threads"] == 1
     assert "discounted_return_last40" in summary
     table = {(r.group.task, r.group.method): r for r in rows(load_experiment(tmp_path))}
     assert set(table) == {("rocksample-4-4", "sb3-ppo-partial"), ("rocksample-4-4", "sb3-trpo-partial"),
