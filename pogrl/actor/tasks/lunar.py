@@ -35,7 +35,7 @@ def world_y(obs_y: float) -> float:
     return obs_y * (height / 2) + zero
 
 
-def blind_band(block_high: float = 5 / 8) -> Band:
+def blind_band(block_high: float = 3 / 4) -> Band:
     """The band H/2 < y < block_high * H, expressed on observation entry 1."""
     height, zero = _world()
     scale = height / 2
@@ -47,7 +47,9 @@ def _make_env(max_steps: int) -> gym.Env:
 
 
 class LunarPOMDPOptions(TaskOptions):
-    block_high: float = Field(default=5 / 8, gt=0.5)  # band top as a fraction of H (a later copy used 3/4)
+    # band top as a fraction of H: the lab's later copy's 3/4 (the thesis' parser: 5/8, under which our
+    # partial-view TRPO reached +169 against the paper's -52; docs/results/README.md, 2026-12-17)
+    block_high: float = Field(default=3 / 4, gt=0.5)
     max_steps: int = Field(default=1000, ge=1)
 
 

@@ -10,10 +10,10 @@ FREE_FALL = np.array([-1.0, 0.0], dtype=np.float32)  # main engine off, no side 
 
 
 def test_band_in_observation_units() -> None:
-    # obs[1] = (y - (H/4 + 18/30)) / (H/2): H/2 -> 0.41, 5H/8 -> 0.66, 3H/4 -> 0.91
+    # obs[1] = (y - (H/4 + 18/30)) / (H/2): H/2 -> 0.41, 3H/4 (the default) -> 0.91, 5H/8 -> 0.66
     band = blind_band()
-    assert (band.dim, band.low, band.high) == (1, pytest.approx(0.41), pytest.approx(0.66))
-    assert blind_band(0.75).high == pytest.approx(0.91)
+    assert (band.dim, band.low, band.high) == (1, pytest.approx(0.41), pytest.approx(0.91))
+    assert blind_band(5 / 8).high == pytest.approx(0.66)
 
 
 def test_world_y_is_the_landers_position() -> None:
@@ -24,7 +24,7 @@ def test_world_y_is_the_landers_position() -> None:
         obs = env.step(FREE_FALL)[0]
 
 
-def falling_episode(block_high: float = 5 / 8) -> tuple[list[float], np.ndarray, np.ndarray, list[float]]:
+def falling_episode(block_high: float = 3 / 4) -> tuple[list[float], np.ndarray, np.ndarray, list[float]]:
     """World y, full and partial views and rewards of a free fall, seed 0."""
     partial_env = gym.make("pogrl/LunarLander-POMDP-v0", block_high=block_high)
     full_env = gym.make("pogrl/LunarLander-POMDP-v0", view="full", block_high=block_high)

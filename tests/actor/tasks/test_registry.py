@@ -3,6 +3,7 @@ import pytest
 
 from pogrl.actor.observation import BlindRegion, Compose, GaussianNoise, Mask
 from pogrl.actor.tasks import make_task
+from pogrl.actor.tasks.lunar import blind_band
 
 TASK_IDS = [
     "rocksample-4-4",
@@ -44,6 +45,10 @@ def test_partial_view_models_by_task() -> None:
     assert make_task("hopper").make_observation_model() == Mask((2, 3, 4, 5, 6))
     assert make_task("noisy-lunarlander").make_observation_model() == GaussianNoise(0.3)
     assert isinstance(make_task("lunarlander-pomdp").make_observation_model(), BlindRegion)
+    blind = make_task("lunarlander-pomdp").make_observation_model()
+    assert isinstance(blind, BlindRegion) and blind.region == blind_band(3 / 4)  # the default band: the lab's later copy
+    narrow = make_task("lunarlander-pomdp", block_high=5 / 8).make_observation_model()
+    assert isinstance(narrow, BlindRegion) and narrow.region == blind_band(5 / 8)
     assert make_task("cartpole", mask="1,3").make_observation_model() == Mask((1, 3))
 
 

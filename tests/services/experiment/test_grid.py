@@ -136,7 +136,9 @@ def test_sac_grid_runs_both_mixing_modes_on_the_same_seeds() -> None:
         assert schedule.p_partial(50_000) == 1.0
 
 
-def test_lunarlander_grid_has_no_guided_trpo() -> None:
-    cells = expand(load_grid(EXPERIMENTS / "lunarlander-copos.yaml"), check=False)
+@pytest.mark.parametrize(("name", "block_high"), [("lunarlander-band", 0.75), ("lunarlander-copos", 0.625)])
+def test_lunarlander_grids_have_no_guided_trpo_and_record_their_band(name: str, block_high: float) -> None:
+    cells = expand(load_grid(EXPERIMENTS / f"{name}.yaml"), check=False)
     assert {(c.algo, c.obs) for c in cells} == {("copos", "partial"), ("copos", "guided"), ("trpo", "partial")}
     assert {c.config.steps for c in cells} == {5_000_000}
+    assert {c.config.task_options["block_high"] for c in cells} == {block_high}  # explicit, whatever the default
