@@ -44,11 +44,12 @@ def test_partial_view_models_by_task() -> None:
     assert make_task("rocksample-5-7").make_observation_model() == Mask(tuple(range(7)))
     assert make_task("hopper").make_observation_model() == Mask((2, 3, 4, 5, 6))
     assert make_task("noisy-lunarlander").make_observation_model() == GaussianNoise(0.3)
-    assert isinstance(make_task("lunarlander-pomdp").make_observation_model(), BlindRegion)
     blind = make_task("lunarlander-pomdp").make_observation_model()
-    assert isinstance(blind, BlindRegion) and blind.region == blind_band(3 / 4)  # the default band: the lab's later copy
+    assert isinstance(blind, BlindRegion)
+    assert blind.region == blind_band(3 / 4)  # the default band: the lab's later copy
     narrow = make_task("lunarlander-pomdp", block_high=5 / 8).make_observation_model()
-    assert isinstance(narrow, BlindRegion) and narrow.region == blind_band(5 / 8)
+    assert isinstance(narrow, BlindRegion)
+    assert narrow.region == blind_band(5 / 8)
     assert make_task("cartpole", mask="1,3").make_observation_model() == Mask((1, 3))
 
 
