@@ -27,6 +27,7 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
+import torch
 
 import pogrl.actor.tasks  # noqa: F401  (registers pogrl/* ids)
 from pogrl.actor.tasks import make_task
@@ -104,8 +105,6 @@ def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: b
     from sb3_contrib import TRPO, RecurrentPPO
 
     if algo == "trpo":
-        import torch
-
         kwargs = {"n_steps": batch, "batch_size": 64, "target_kl": 0.01, "cg_max_steps": 10, "cg_damping": 0.1,
                   "gae_lambda": 0.98, "n_critic_updates": 5, "learning_rate": 1e-3, "sub_sampling_factor": 5,
                   "policy_kwargs": {"net_arch": [32, 32], "activation_fn": torch.nn.Tanh}}
@@ -122,7 +121,6 @@ def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: b
 
 def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, history: int, quick: bool,
             log_every: int) -> dict[str, Any] | None:
-    import torch
     from stable_baselines3.common.callbacks import BaseCallback
 
     run_dir = out / task / f"sb3-{algo}-{view}" / f"seed-{seed}"
@@ -174,8 +172,6 @@ def main(argv: list[str] | None = None) -> None:
                         help="torch threads (as our processes' torch_threads; more threads than free cores "
                              "made SB3 PPO 5x slower beside two training runs on 2 cores)")
     args = parser.parse_args(argv)
-    import torch
-
     torch.set_num_threads(args.torch_threads)
     for task in args.tasks.split(","):
         if task not in GYM_IDS:
