@@ -172,6 +172,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="torch threads (as our processes' torch_threads; more threads than free cores "
                              "made SB3 PPO 5x slower beside two training runs on 2 cores)")
     args = parser.parse_args(argv)
+    if args.torch_threads < 1:
+        parser.error("--torch-threads must be at least 1")
     torch.set_num_threads(args.torch_threads)
     for task in args.tasks.split(","):
         if task not in GYM_IDS:

@@ -19,6 +19,9 @@ from pogrl.actor.tasks.options import TaskOptions
 
 GYM_ID = "LunarLander-v3"
 Y_DIM = 1  # the observation entry holding the lander's height
+# band top as a fraction of H: the lab's later copy's 3/4 (the thesis' parser: 5/8, under which our
+# partial-view TRPO reached +169 against the paper's -52; docs/results/README.md, 2026-12-17)
+DEFAULT_BLOCK_HIGH = 3 / 4
 
 
 def _world() -> tuple[float, float]:
@@ -35,7 +38,7 @@ def world_y(obs_y: float) -> float:
     return obs_y * (height / 2) + zero
 
 
-def blind_band(block_high: float = 3 / 4) -> Band:
+def blind_band(block_high: float = DEFAULT_BLOCK_HIGH) -> Band:
     """The band H/2 < y < block_high * H, expressed on observation entry 1."""
     height, zero = _world()
     scale = height / 2
@@ -47,9 +50,7 @@ def _make_env(max_steps: int) -> gym.Env:
 
 
 class LunarPOMDPOptions(TaskOptions):
-    # band top as a fraction of H: the lab's later copy's 3/4 (the thesis' parser: 5/8, under which our
-    # partial-view TRPO reached +169 against the paper's -52; docs/results/README.md, 2026-12-17)
-    block_high: float = Field(default=3 / 4, gt=0.5)
+    block_high: float = Field(default=DEFAULT_BLOCK_HIGH, gt=0.5)
     max_steps: int = Field(default=1000, ge=1)
 
 
