@@ -142,3 +142,15 @@ def test_lunarlander_grids_have_no_guided_trpo_and_record_their_band(name: str, 
     assert {(c.algo, c.obs) for c in cells} == {("copos", "partial"), ("copos", "guided"), ("trpo", "partial")}
     assert {c.config.steps for c in cells} == {5_000_000}
     assert {c.config.task_options["block_high"] for c in cells} == {block_high}  # explicit, whatever the default
+
+
+def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> None:
+    band = {c.seed: c for c in expand(load_grid(EXPERIMENTS / "lunarlander-band.yaml"), check=False)
+            if c.obs == "guided"}
+    sensitivity = expand(load_grid(EXPERIMENTS / "lunarlander-nmix.yaml"), check=False)
+    assert {c.config.n_mix for c in sensitivity} == {500_000, 1_250_000, 3_750_000, 5_000_000}
+    assert not {c.path for c in sensitivity} & {c.path for c in band.values()}
+    for cell in sensitivity:
+        ours, theirs = cell.config.model_dump(), band[cell.seed].config.model_dump()
+        assert {key for key in ours if ours[key] != theirs[key]} == {"run_id", "n_mix"}
+        assert cell.config.run_id.startswith("lunarlander-band.")  # lands in the band grid's directory
