@@ -10,8 +10,12 @@ peer rows:
 
     python benchmarks/peers_sb3.py --out runs/experiments/table2-partial --tasks hopper --algos ppo,sac --seeds 5
     python benchmarks/peers_sb3.py --out /tmp/peers --tasks rocksample-4-4 --algos ppo --seeds 1 --steps 512 --quick
+    python benchmarks/peers_sb3.py --out runs/experiments/lunarlander-band --tasks lunarlander-pomdp --envs 8
 
-SB3 cannot train guided (it has no second view); only full and partial runs exist for peers.
+`--envs N` steps N environments together in this one process (SB3's DummyVecEnv), as one of our
+actors steps several boards or landers: each update still sees the paper's number of samples (PPO
+2048, TRPO our batch), split as N rollouts of 1/N the length, and SAC makes N gradient steps per
+N samples. SB3 cannot train guided (it has no second view); only full and partial runs exist for peers.
 A finished seed (summary.json present) is skipped.
 """
 
@@ -21,6 +25,7 @@ import argparse
 import json
 import time
 from collections import deque
+from dataclasses import dataclass
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any, SupportsFloat
@@ -41,16 +46,32 @@ MUJOCO = {"halfcheetah", "hopper", "inverted-double-pendulum", "reacher", "swimm
 WINDOW = 40
 
 
-class EpisodeLog(gym.Wrapper[Any, Any, Any, Any]):
-    """Returns (and discounted returns) of completed episodes, and a step counter."""
+class EpisodeTally:
+    """Returns (and discounted returns) of the last WINDOW episodes over all environments, and a step count."""
 
-    def __init__(self, env: gym.Env[Any, Any], discount: float | None) -> None:
-        super().__init__(env)
+    def __init__(self, discount: float | None) -> None:
         self.discount = discount
         self.returns: deque[float] = deque(maxlen=WINDOW)
         self.discounted: deque[float] = deque(maxlen=WINDOW)
         self.episodes = 0
         self.samples = 0
+
+    def record(self) -> dict[str, Any]:
+        record: dict[str, Any] = {
+            "global_samples": self.samples, "episodes": self.episodes,
+            "return_last40": float(np.mean(self.returns)) if self.returns else None,
+        }
+        if self.discount is not None:
+            record["discounted_return_last40"] = float(np.mean(self.discounted)) if self.discounted else None
+        return record
+
+
+class EpisodeLog(gym.Wrapper[Any, Any, Any, Any]):
+    """Adds one environment's steps and finished episodes to a tally (shared by a vector's environments)."""
+
+    def __init__(self, env: gym.Env[Any, Any], tally: EpisodeTally) -> None:
+        super().__init__(env)
+        self.tally = tally
         self._total = self._disc = 0.0
         self._t = 0
 
@@ -63,41 +84,46 @@ class EpisodeLog(gym.Wrapper[Any, Any, Any, Any]):
         obs, reward, terminated, truncated, info = self.env.step(action)
         r = float(reward)
         self._total += r
-        self._disc += r * (self.discount or 1.0) ** self._t
+        self._disc += r * (self.tally.discount or 1.0) ** self._t
         self._t += 1
-        self.samples += 1
+        self.tally.samples += 1
         if terminated or truncated:
-            self.returns.append(self._total)
-            self.discounted.append(self._disc)
-            self.episodes += 1
+            self.tally.returns.append(self._total)
+            self.tally.discounted.append(self._disc)
+            self.tally.episodes += 1
         return obs, reward, terminated, truncated, info
 
-    def record(self) -> dict[str, Any]:
-        record: dict[str, Any] = {
-            "global_samples": self.samples, "episodes": self.episodes,
-            "return_last40": float(np.mean(self.returns)) if self.returns else None,
-        }
-        if self.discount is not None:
-            record["discounted_return_last40"] = float(np.mean(self.discounted)) if self.discounted else None
-        return record
+
+def rollout_steps(algo: str, task: str, quick: bool) -> int:
+    """Samples per policy update of an on-policy peer (split evenly over its environments); SAC: 1."""
+    if algo == "sac":
+        return 1  # one gradient step per sample, made as `envs` steps per vector step
+    if quick:
+        return 64
+    return (2000 if task in MUJOCO else 5000) if algo == "trpo" else 2048  # TRPO batch, as our COPOS/TRPO
 
 
-def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: bool) -> Any:
-    """The peer with the paper's settings (quick: tiny rollouts so a few hundred steps make updates)."""
+def make_model(algo: str, task: str, env: Any, seed: int, quick: bool) -> Any:
+    """The peer with the paper's settings on `env`, an SB3 VecEnv.
+
+    Each update sees the same number of samples whatever the number of environments; quick: tiny
+    rollouts and networks, so a few hundred steps make updates.
+    """
     from stable_baselines3 import PPO, SAC
 
-    batch = 2000 if task in MUJOCO else 5000  # TRPO batch, as our COPOS/TRPO
+    envs = getattr(env, "num_envs", 1)
+    n_steps = rollout_steps(algo, task, quick) // envs
     if algo == "ppo":
         # SB3's defaults are the paper's: 2x64 tanh, 2048 steps, minibatch 64 (32 per batch), 10 epochs
-        kwargs: dict[str, Any] = {"n_steps": 2048, "batch_size": 64, "n_epochs": 10, "gae_lambda": 0.95,
+        kwargs: dict[str, Any] = {"n_steps": n_steps, "batch_size": 64, "n_epochs": 10, "gae_lambda": 0.95,
                                   "learning_rate": 3e-4, "clip_range": 0.2}
         if quick:
-            kwargs.update(n_steps=64, batch_size=16, n_epochs=1)
+            kwargs.update(batch_size=16, n_epochs=1)
         return PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
     if algo == "sac":
         ours = SACConfig()
         kwargs = {"buffer_size": ours.buffer_size, "batch_size": ours.batch_size, "learning_rate": ours.lr,
-                  "train_freq": 1, "gradient_steps": 1, "target_update_interval": 1, "tau": ours.tau,
+                  "train_freq": 1, "gradient_steps": envs, "target_update_interval": 1, "tau": ours.tau,
                   "learning_starts": ours.learning_starts, "policy_kwargs": {"net_arch": list(ours.hidden)}}
         if quick:
             kwargs.update(learning_starts=64, batch_size=32, buffer_size=10_000, policy_kwargs={"net_arch": [32, 32]})
@@ -105,40 +131,56 @@ def make_model(algo: str, task: str, env: gym.Env[Any, Any], seed: int, quick: b
     from sb3_contrib import TRPO, RecurrentPPO
 
     if algo == "trpo":
-        kwargs = {"n_steps": batch, "batch_size": 64, "target_kl": 0.01, "cg_max_steps": 10, "cg_damping": 0.1,
+        kwargs = {"n_steps": n_steps, "batch_size": 64, "target_kl": 0.01, "cg_max_steps": 10, "cg_damping": 0.1,
                   "gae_lambda": 0.98, "n_critic_updates": 5, "learning_rate": 1e-3, "sub_sampling_factor": 5,
                   "policy_kwargs": {"net_arch": [32, 32], "activation_fn": torch.nn.Tanh}}
         if quick:
-            kwargs.update(n_steps=64, batch_size=32, n_critic_updates=1)
+            kwargs.update(batch_size=32, n_critic_updates=1)
         return TRPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
     # RecurrentPPO: LSTM 32 for the policy and one for the critic, linear heads, 2048 steps, 1 minibatch
-    kwargs = {"n_steps": 2048, "batch_size": 2048, "n_epochs": 10, "gae_lambda": 0.95, "learning_rate": 3e-4,
+    kwargs = {"n_steps": n_steps, "batch_size": n_steps * envs, "n_epochs": 10, "gae_lambda": 0.95,
+              "learning_rate": 3e-4,
               "policy_kwargs": {"lstm_hidden_size": 32, "net_arch": [], "enable_critic_lstm": True}}
     if quick:
-        kwargs.update(n_steps=64, batch_size=64, n_epochs=1)
+        kwargs.update(n_epochs=1)
     return RecurrentPPO("MlpLstmPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
 
 
-def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, history: int, quick: bool,
-            log_every: int) -> dict[str, Any] | None:
-    from stable_baselines3.common.callbacks import BaseCallback
+@dataclass(frozen=True)
+class Options:
+    """What every run of one invocation shares."""
 
-    run_dir = out / task / f"sb3-{algo}-{view}" / f"seed-{seed}"
+    out: Path
+    history: int
+    quick: bool
+    log_every: int
+    envs: int
+
+
+def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Options) -> dict[str, Any] | None:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    run_dir = options.out / task / f"sb3-{algo}-{view}" / f"seed-{seed}"
     if (run_dir / "summary.json").exists():
         return None
     run_dir.mkdir(parents=True, exist_ok=True)
-    discount = make_task(task).discount
-    length = 1 if algo == "ppo-lstm" else history
-    env = EpisodeLog(gym.make(GYM_IDS[task], view=view, history_length=length), discount)
-    model = make_model(algo, task, env, seed, quick)
-    metrics = (run_dir / "metrics.jsonl").open("w")
-    iteration = [0]
+    tally = EpisodeTally(make_task(task).discount)
+    length = 1 if algo == "ppo-lstm" else options.history
 
-    class Log(BaseCallback):  # one metrics line every log_every samples
+    def make_env() -> gym.Env[Any, Any]:
+        return EpisodeLog(gym.make(GYM_IDS[task], view=view, history_length=length), tally)
+
+    env = DummyVecEnv([make_env] * options.envs)  # in this process: one core, as one of our actors
+    model = make_model(algo, task, env, seed, options.quick)
+    metrics = (run_dir / "metrics.jsonl").open("w")
+    logged = [0]  # metrics lines written so far
+
+    class Log(BaseCallback):  # one metrics line each time the samples pass a multiple of log_every
         def _on_step(self) -> bool:
-            if env.samples % log_every == 0:
-                iteration[0] += 1
-                metrics.write(json.dumps({"iteration": iteration[0], **env.record()}) + "\n")
+            if tally.samples // options.log_every > logged[0]:
+                logged[0] = tally.samples // options.log_every
+                metrics.write(json.dumps({"iteration": logged[0], **tally.record()}) + "\n")
                 metrics.flush()
             return True
 
@@ -147,11 +189,12 @@ def run_one(task: str, algo: str, view: str, seed: int, steps: int, out: Path, h
     metrics.close()
     library = "sb3-contrib" if algo in ("trpo", "ppo-lstm") else "stable-baselines3"
     summary = {"task": task, "algo": algo, "obs": view, "seed": seed, "steps": steps, "peer": "sb3",
-               "library": f"{library} {version(library)}", "history_length": length,
+               "library": f"{library} {version(library)}", "history_length": length, "envs": options.envs,
                "torch_threads": torch.get_num_threads(),
-               "wall_s": time.monotonic() - started, **env.record()}
+               "wall_s": time.monotonic() - started, **tally.record()}
     (run_dir / "config.json").write_text(json.dumps({"task": task, "algo": algo, "view": view, "seed": seed,
-                                                     "steps": steps, "quick": quick, "gym_id": GYM_IDS[task]}))
+                                                     "steps": steps, "quick": options.quick, "envs": options.envs,
+                                                     "gym_id": GYM_IDS[task]}))
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
     env.close()
     return summary
@@ -171,28 +214,43 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--torch-threads", type=int, default=1,
                         help="torch threads (as our processes' torch_threads; more threads than free cores "
                              "made SB3 PPO 5x slower beside two training runs on 2 cores)")
+    parser.add_argument("--envs", type=int, default=1,
+                        help="environments stepped together in this process (each update still sees the paper's "
+                             "number of samples; SAC makes one gradient step per sample)")
     args = parser.parse_args(argv)
     if args.torch_threads < 1:
         parser.error("--torch-threads must be at least 1")
-    torch.set_num_threads(args.torch_threads)
-    for task in args.tasks.split(","):
+    if args.envs < 1:
+        parser.error("--envs must be at least 1")
+    tasks, algos, views = args.tasks.split(","), args.algos.split(","), args.views.split(",")
+    for task in tasks:
         if task not in GYM_IDS:
             parser.error(f"unknown task {task!r}; one of {sorted(GYM_IDS)}")
+    for algo in algos:
+        if algo not in ALGOS:
+            parser.error(f"unknown algo {algo!r}; one of {ALGOS}")
+        for task in tasks:
+            if algo != "sac" and rollout_steps(algo, task, args.quick) % args.envs:
+                parser.error(f"--envs {args.envs}: {algo} on {task} collects {rollout_steps(algo, task, args.quick)} "
+                             "samples per update, which must split evenly over the environments")
+    for view in views:
+        if view not in ("partial", "full"):
+            parser.error(f"unknown view {view!r}; partial or full")
+    torch.set_num_threads(args.torch_threads)
+    options = Options(out=args.out, history=args.history_length, quick=args.quick, log_every=args.log_every,
+                      envs=args.envs)
+    for task in tasks:
         discrete = isinstance(gym.make(GYM_IDS[task]).action_space, gym.spaces.Discrete)
-        for algo in args.algos.split(","):
-            if algo not in ALGOS:
-                parser.error(f"unknown algo {algo!r}; one of {ALGOS}")
+        for algo in algos:
             if algo == "sac" and discrete:
                 print(f"skip: sac on {task} (discrete actions)")
                 continue
-            for view in args.views.split(","):
+            for view in views:
                 steps = args.steps or paper_steps(task, view) or 1_000_000
                 for seed in range(args.seeds):
-                    summary = run_one(task, algo, view, seed, steps, args.out, args.history_length, args.quick,
-                                      args.log_every)
+                    summary = run_one(task, algo, view, seed, steps, options)
                     status = "done already" if summary is None else f"return_last40={summary['return_last40']}"
                     print(f"{task} sb3-{algo}-{view} seed-{seed}: {status}", flush=True)
-
 
 if __name__ == "__main__":
     main()
