@@ -94,10 +94,10 @@ class EpisodeLog(gym.Wrapper[Any, Any, Any, Any]):
         return obs, reward, terminated, truncated, info
 
 
-def rollout_steps(algo: str, task: str, quick: bool) -> int:
-    """Samples per policy update of an on-policy peer (split evenly over its environments); SAC: 1."""
+def rollout_steps(algo: str, task: str, quick: bool) -> int | None:
+    """Samples per policy update of an on-policy peer (split evenly over its environments); SAC: None."""
     if algo == "sac":
-        return 1  # one gradient step per sample, made as `envs` steps per vector step
+        return None  # off-policy: one gradient step per sample, made as `envs` steps per vector step
     if quick:
         return 64
     return (2000 if task in MUJOCO else 5000) if algo == "trpo" else 2048  # TRPO batch, as our COPOS/TRPO
@@ -111,8 +111,8 @@ def make_model(algo: str, task: str, env: Any, seed: int, quick: bool) -> Any:
     """
     from stable_baselines3 import PPO, SAC
 
-    envs = getattr(env, "num_envs", 1)
-    n_steps = rollout_steps(algo, task, quick) // envs
+    envs = env.num_envs
+    n_steps = (rollout_steps(algo, task, quick) or envs) // envs  # per environment; SAC does not use it
     if algo == "ppo":
         # SB3's defaults are the paper's: 2x64 tanh, 2048 steps, minibatch 64 (32 per batch), 10 epochs
         kwargs: dict[str, Any] = {"n_steps": n_steps, "batch_size": 64, "n_epochs": 10, "gae_lambda": 0.95,
@@ -230,9 +230,10 @@ def main(argv: list[str] | None = None) -> None:
         if algo not in ALGOS:
             parser.error(f"unknown algo {algo!r}; one of {ALGOS}")
         for task in tasks:
-            if algo != "sac" and rollout_steps(algo, task, args.quick) % args.envs:
-                parser.error(f"--envs {args.envs}: {algo} on {task} collects {rollout_steps(algo, task, args.quick)} "
-                             "samples per update, which must split evenly over the environments")
+            batch = rollout_steps(algo, task, args.quick)
+            if batch is not None and batch % args.envs:
+                parser.error(f"--envs {args.envs}: {algo} on {task} collects {batch} samples per update, "
+                             "which must split evenly over the environments")
     for view in views:
         if view not in ("partial", "full"):
             parser.error(f"unknown view {view!r}; partial or full")
