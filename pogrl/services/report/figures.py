@@ -129,7 +129,8 @@ def sensitivity(experiment: Experiment, out: Path) -> list[Path]:
             fraction = (group.n_mix or 0) / steps
             curve = group_curve(group)
             if curve is not None:
-                left.plot(curve.x, curve.mean, color=colour, label=f"N_MIX={group.n_mix:,} ({fraction:.0%})")
+                label = f"N_MIX={group.n_mix:,} ({fraction:.0%}, n={curve.n})"
+                left.plot(curve.x, curve.mean, color=colour, label=label)
                 left.fill_between(curve.x, curve.low, curve.high, color=colour, alpha=0.2, linewidth=0)
                 _mark_n_mix(left, curve, group.n_mix or 0, colour)
             stat = mean_se([v for r in group.finished if (v := r.value) is not None])
