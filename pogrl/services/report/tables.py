@@ -49,7 +49,8 @@ class Row:
         if self.short_of_budget:
             parts.append(f"{self.group.steps:,} steps < paper's {self.paper_steps:,}")
         if self.group.n_mix is not None and self.group.override:
-            parts.append(f"N_MIX {self.group.n_mix:,}")
+            parts.append(f"N_MIX {self.group.n_mix:,}" + ("; the paper's number is at N_MIX = half the steps"
+                                                          if self.paper is not None else ""))
         if self.group.peer:
             parts.append(f"peer ({self.group.peer})")
         return "; ".join(parts)
@@ -61,7 +62,9 @@ def rows(experiment: Experiment) -> list[Row]:
         stat = mean_se([v for r in group.finished if (v := r.value) is not None])
         out.append(Row(group, stat, paper_value(group.task, group.algo, group.obs),
                        paper_steps(group.task, group.obs)))
-    return sorted(out, key=lambda r: (r.group.task, r.group.peer or "", r.group.algo, r.group.obs, r.group.method))
+    # N_MIX orders a method's guided variants numerically (nmix25 before nmix100), as the sensitivity figure does
+    return sorted(out, key=lambda r: (r.group.task, r.group.peer or "", r.group.algo, r.group.obs,
+                                      r.group.n_mix or 0, r.group.method))
 
 
 def _number(value: float | None) -> str:

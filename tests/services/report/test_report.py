@@ -84,7 +84,15 @@ def test_rows_have_mean_se_missing_seeds_budget_and_paper(experiment: Path) -> N
     assert peer.group.peer == "sb3"
     assert peer.label == "SB3 PPO"
     assert peer.paper == paper_value("hopper", "ppo", "partial")
-    assert table[("hopper", "copos-guided-nmix25")].group.n_mix == 250
+    nmix25 = table[("hopper", "copos-guided-nmix25")]
+    assert nmix25.group.n_mix == 250
+    assert "N_MIX 250; the paper's number is at N_MIX = half the steps" in nmix25.notes()
+
+
+def test_guided_rows_follow_n_mix_not_the_spelling_of_their_names(experiment: Path) -> None:
+    guided = [r.group.method for r in rows(load_experiment(experiment))
+              if (r.group.task, r.group.algo, r.group.obs) == ("hopper", "copos", "guided")]
+    assert guided == ["copos-guided-nmix25", "copos-guided", "copos-guided-nmix100"]  # N_MIX 250, 500, 1000
 
 
 def test_report_writes_markdown_csv_and_figures(experiment: Path, tmp_path: Path) -> None:
