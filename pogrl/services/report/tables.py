@@ -49,8 +49,9 @@ class Row:
         if self.short_of_budget:
             parts.append(f"{self.group.steps:,} steps < paper's {self.paper_steps:,}")
         if self.group.n_mix is not None and self.group.override:
+            moved = self.group.steps is not None and self.group.n_mix != max(1, self.group.steps // 2)
             parts.append(f"N_MIX {self.group.n_mix:,}" + ("; the paper's number is at N_MIX = half the steps"
-                                                          if self.paper is not None else ""))
+                                                          if moved and self.paper is not None else ""))
         if self.group.peer:
             parts.append(f"peer ({self.group.peer})")
         return "; ".join(parts)

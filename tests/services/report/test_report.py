@@ -95,6 +95,14 @@ def test_guided_rows_follow_n_mix_not_the_spelling_of_their_names(experiment: Pa
     assert guided == ["copos-guided-nmix25", "copos-guided", "copos-guided-nmix100"]  # N_MIX 250, 500, 1000
 
 
+def test_an_override_at_the_papers_n_mix_does_not_point_at_the_paper_for_it(tmp_path: Path) -> None:
+    write_run(tmp_path, "hopper", "sac-guided-insert", 0, 1.0, n_mix=500)  # steps 1000: half, as the paper's
+    (row,) = rows(load_experiment(tmp_path))
+    assert row.group.override == "insert"
+    assert "N_MIX 500" in row.notes()
+    assert "the paper's number is at" not in row.notes()
+
+
 def test_report_writes_markdown_csv_and_figures(experiment: Path, tmp_path: Path) -> None:
     written = write_report(experiment, tmp_path / "out")
     names = {p.name for p in written}
