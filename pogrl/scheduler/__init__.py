@@ -11,6 +11,7 @@ from pogrl.scheduler.schedules import (
     ScheduleKind,
     StepSchedule,
     TableSchedule,
+    default_n_mix,
     make_schedule,
 )
 
@@ -26,5 +27,6 @@ __all__ = [
     "SchedulerState",
     "StepSchedule",
     "TableSchedule",
+    "default_n_mix",
     "make_schedule",
 ]

@@ -116,6 +116,11 @@ class ConstantSchedule:
         return self.value
 
 
+def default_n_mix(target_samples: int) -> int:
+    """The paper's N_MIX when none is given: half of the budget (at least one sample)."""
+    return max(1, target_samples // 2)
+
+
 def make_schedule(
     obs: ObsSetting,
     target_samples: int,
@@ -132,7 +137,7 @@ def make_schedule(
         return ConstantSchedule(1.0)
     if kind == "table":
         return TableSchedule(tuple((int(x), float(p)) for x, p in table))
-    mix = n_mix if n_mix is not None else max(1, target_samples // 2)
+    mix = n_mix if n_mix is not None else default_n_mix(target_samples)
     if kind == "cosine":
         return CosineSchedule(mix)
     if kind == "step":

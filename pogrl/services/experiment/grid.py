@@ -10,6 +10,7 @@ from itertools import product
 from pathlib import Path
 from typing import Any
 
+from pogrl.scheduler import default_n_mix
 from pogrl.services.experiment.schema import GridConfig, GridError, Override, matches
 from pogrl.services.settings import ConfigError, RunConfig, build_config
 
@@ -64,7 +65,7 @@ def n_mix_samples(config: RunConfig) -> int | None:
     """Samples until p_partial reaches 1 for a guided run (None otherwise); the default is half the budget."""
     if config.obs != "guided":
         return None
-    return config.n_mix if config.n_mix is not None else max(1, config.steps // 2)
+    return config.n_mix if config.n_mix is not None else default_n_mix(config.steps)
 
 
 def run_id(grid: str, task: str, method: str, seed: int) -> str:

@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from pogrl.learner.artifacts import METRICS_FILE, SUMMARY_FILE
+from pogrl.scheduler import default_n_mix
 from pogrl.services.experiment.grid import CELLS_FILE
 from pogrl.services.report.paper import DISCOUNTED_TASKS
 
@@ -153,7 +154,7 @@ def _n_mix_of(run_dir: Path, summary: dict[str, Any] | None) -> tuple[int | None
     obs = config.get("obs", (summary or {}).get("obs"))
     n_mix = config.get("n_mix")
     if obs == "guided" and n_mix is None and isinstance(steps, int):
-        n_mix = max(1, steps // 2)
+        n_mix = default_n_mix(steps)
     return (steps if isinstance(steps, int) else None), (n_mix if isinstance(n_mix, int) else None)
 
 

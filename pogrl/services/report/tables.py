@@ -6,6 +6,7 @@ import csv
 import io
 from dataclasses import dataclass
 
+from pogrl.scheduler import default_n_mix
 from pogrl.services.report.collect import Experiment, Group
 from pogrl.services.report.paper import PAPER_SEEDS, paper_label, paper_steps, paper_value
 from pogrl.services.report.stats import MeanSE, mean_se
@@ -49,7 +50,7 @@ class Row:
         if self.short_of_budget:
             parts.append(f"{self.group.steps:,} steps < paper's {self.paper_steps:,}")
         if self.group.n_mix is not None and self.group.override:
-            moved = self.group.steps is not None and self.group.n_mix != max(1, self.group.steps // 2)
+            moved = self.group.steps is not None and self.group.n_mix != default_n_mix(self.group.steps)
             parts.append(f"N_MIX {self.group.n_mix:,}" + ("; the paper's number is at N_MIX = half the steps"
                                                           if moved and self.paper is not None else ""))
         if self.group.peer:
