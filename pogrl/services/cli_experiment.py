@@ -36,13 +36,17 @@ def experiment(
     dry_run: Annotated[bool, typer.Option(help="Validate and list the cells; run nothing.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar over the whole grid.")] = True,
     retries: Annotated[int, typer.Option(min=0, help="Start a failed cell again this many times.")] = 1,
+    only: Annotated[list[str] | None, typer.Option(
+        help="Run only the cells whose id (TASK/METHOD/seed-N, as --dry-run lists them) matches this shell "
+             "pattern, e.g. 'hopper/*/seed-1'; repeat for more. The rest of the grid stays in the report.")] = None,
 ) -> None:
     """Run every cell of a grid config (task x algo x obs x seed x override); finished cells are skipped."""
-    from pogrl.services.experiment import GridError, cell_state, expand, load_grid, run_grid
+    from pogrl.services.experiment import GridError, cell_state, expand, load_grid, run_grid, select
 
     try:
         grid = load_grid(config)
-        cells = expand(grid)
+        every_cell = expand(grid)
+        cells = select(every_cell, only or [])
     except GridError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error
@@ -60,7 +64,7 @@ def experiment(
     _interrupt_on_signals()
     try:
         result = run_grid(grid, cells, out, parallel=parallel, in_process=in_process, resume=resume, progress=progress,
-                          retries=retries)
+                          retries=retries, listed=every_cell)
     except KeyboardInterrupt:
         typer.echo("interrupted; every run stopped (rerun the same command to continue)", err=True)
         raise typer.Exit(130) from None

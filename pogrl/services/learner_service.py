@@ -133,6 +133,9 @@ class LearnerService:
         if replay is not None and replay.exists() and isinstance(self.core, OffPolicyLearner):
             self.core.replay.load_state_dict(load_checkpoint(replay))
             log.info("replay restored: %d transitions", len(self.core.replay))
+        elif isinstance(self.core, OffPolicyLearner):
+            log.warning("no saved replay (replay_checkpoint_every is %d): SAC resumes with an empty replay, "
+                        "which an uninterrupted run never has", self.config.replay_checkpoint_every)
         log.info("resumed at iteration %d, %d samples, policy version %d", self.core.counters.iteration,
                  self.core.counters.accepted_samples, self.core.counters.policy_version)
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 import torch
 
 from pogrl.learner.checkpoint import CHECKPOINT_FILE, REPLAY_FILE, load_checkpoint, save_checkpoint
@@ -60,10 +62,12 @@ def test_a_resumed_sac_run_keeps_its_replay(tmp_path: Path) -> None:
     assert second["iterations"] > first["iterations"]
 
 
-def test_replay_checkpoints_are_off_by_default(tmp_path: Path) -> None:
+def test_replay_checkpoints_are_off_by_default(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     train_in_process(build_config({**SAC, "steps": 256}), tmp_path)
     assert (tmp_path / CHECKPOINT_FILE).exists()
     assert not (tmp_path / REPLAY_FILE).exists()
-    resumed = LearnerService(MemoryBus(MemoryHub()), resume_config(tmp_path, steps=512), tmp_path, resume=True)
+    with caplog.at_level(logging.WARNING, logger="pogrl"):
+        resumed = LearnerService(MemoryBus(MemoryHub()), resume_config(tmp_path, steps=512), tmp_path, resume=True)
     assert isinstance(resumed.core, OffPolicyLearner)
     assert len(resumed.core.replay) == 0  # refills before updates continue
+    assert any("empty replay" in r.getMessage() for r in caplog.records)  # and the log says so

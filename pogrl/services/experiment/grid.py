@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import copy
+import fnmatch
 import hashlib
 import json
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
@@ -69,12 +72,15 @@ def n_mix_samples(config: RunConfig) -> int | None:
 
 
 def run_id(grid: str, task: str, method: str, seed: int) -> str:
-    """A run id naming the cell, within RunConfig's 64 characters (hashed when longer)."""
+    """A run id naming the cell in RunConfig's alphabet and 64 characters. Characters outside it (the
+    colon of `gym:Pendulum-v1`) become '-'; a changed or too long name gets a hash of the original, so
+    two cells never share an id."""
     text = f"{grid}.{task}.{method}.s{seed}"
-    if len(text) <= 64:
+    safe = re.sub(r"[^A-Za-z0-9_.\-]", "-", text)
+    if safe == text and len(text) <= 64:
         return text
     digest = hashlib.sha1(text.encode()).hexdigest()[:10]
-    return f"{text[:53]}.{digest}"
+    return f"{safe[:53]}.{digest}"
 
 
 def _cell_data(
@@ -124,6 +130,18 @@ def expand(grid: GridConfig, check: bool = True) -> list[Cell]:
     if not cells:
         raise GridError(f"grid {grid.name!r} has no cells (everything excluded?)")
     return cells
+
+
+def select(cells: Sequence[Cell], patterns: Sequence[str]) -> list[Cell]:
+    """The cells whose id (`task/method/seed-N`) matches any of the shell patterns, in grid order
+    (all of them when there are none). A pattern that matches no cell is a GridError: a typo would
+    otherwise run nothing and look done."""
+    if not patterns:
+        return list(cells)
+    unmatched = [p for p in patterns if not any(fnmatch.fnmatchcase(c.cell_id, p) for c in cells)]
+    if unmatched:
+        raise GridError(f"--only {unmatched[0]!r} matches no cell; cell ids look like {cells[0].cell_id}")
+    return [c for c in cells if any(fnmatch.fnmatchcase(c.cell_id, p) for p in patterns)]
 
 
 def _check_task(cell: Cell, checked: set[str]) -> None:

@@ -7,7 +7,8 @@ after another with `train_in_process` in this process (tests, debugging).
 
 A cell is finished when its directory holds summary.json and a config.yaml equal to the cell's
 config; finished cells are skipped. An incomplete one is started again from scratch, or with
-`resume` from its checkpoint.pt. A finished run whose config no longer matches the grid is moved
+`resume` from its checkpoint.pt (a SAC run only when its replay.pt was saved too, see
+`replay_checkpoint_every`; without it the run restarts). A finished run whose config no longer matches the grid is moved
 aside to `seed-N.stale-K` (nothing is deleted that finished) and run again.
 """
 
@@ -32,7 +33,7 @@ import yaml
 from tqdm import tqdm
 
 from pogrl.learner.artifacts import METRICS_FILE, SUMMARY_FILE
-from pogrl.learner.checkpoint import CHECKPOINT_FILE
+from pogrl.learner.checkpoint import CHECKPOINT_FILE, REPLAY_FILE
 from pogrl.services.experiment.grid import CELLS_FILE, GRID_FILE, Cell
 from pogrl.services.experiment.schema import GridConfig
 from pogrl.services.settings import ConfigError, RunConfig, dump_config, load_config
@@ -47,6 +48,8 @@ class CellState(Enum):
     DONE = "done"  # summary.json and a matching config: skipped
     RESUME = "resume"  # incomplete, checkpoint present, resume asked for
     FRESH = "fresh"  # nothing there, or incomplete: started from scratch
+    RESTART = "restart"  # incomplete SAC run with no saved replay: resuming it would refill an empty
+    # replay mid-run, another experiment than an uninterrupted one, so it starts from scratch
     STALE = "stale"  # finished with another config: moved aside, started from scratch
 
 
@@ -74,8 +77,13 @@ def cell_state(run_dir: Path, config: RunConfig, resume: bool) -> CellState:
     if _finished(run_dir):
         return CellState.DONE if same else CellState.STALE
     if resume and same and (run_dir / CHECKPOINT_FILE).exists():
-        return CellState.RESUME
+        return CellState.RESUME if resumable(run_dir, config) else CellState.RESTART
     return CellState.FRESH
+
+
+def resumable(run_dir: Path, config: RunConfig) -> bool:
+    """Whether resuming continues the same experiment: an off-policy run also needs its replay saved."""
+    return not config.off_policy or (config.replay_checkpoint_every > 0 and (run_dir / REPLAY_FILE).exists())
 
 
 def _set_aside(run_dir: Path) -> Path:
@@ -90,7 +98,7 @@ def prepare(run_dir: Path, config: RunConfig, state: CellState) -> None:
     """Leave the directory ready for the run: moved aside, wiped or kept (resume)."""
     if state is CellState.STALE:
         _set_aside(run_dir)
-    elif state is CellState.FRESH and run_dir.exists():
+    elif state in (CellState.FRESH, CellState.RESTART) and run_dir.exists():
         shutil.rmtree(run_dir)  # an incomplete run: its metrics would be appended to
     run_dir.mkdir(parents=True, exist_ok=True)
     if state is not CellState.RESUME:
@@ -241,19 +249,21 @@ def run_grid(
     progress: bool = True,
     run_cell: RunCell | None = None,
     retries: int = 1,
+    listed: Sequence[Cell] | None = None,
 ) -> GridResult:
     """Run every unfinished cell; returns each cell's outcome. Ctrl-C stops every child, then re-raises.
 
     `run_cell` replaces the in-process runner (tests); it implies in_process. A failed cell is
     started again from scratch up to `retries` times (a service that could not start on a busy
-    machine is the usual cause); the last failure is what the result reports.
+    machine is the usual cause); the last failure is what the result reports. `listed` is the whole
+    grid when `cells` is a selection of it (`--only`): cells.json lists all of it for the report.
     """
     if parallel < 1:
         raise ValueError("parallel must be at least 1")
     if (in_process or run_cell is not None) and parallel > 1:
         raise ValueError("in-process runs share one interpreter and torch's global state: use --parallel 1, "
                          "or leave out --in-process to run cells as processes")
-    write_grid_files(grid, cells, out)
+    write_grid_files(grid, listed if listed is not None else cells, out)
     result = GridResult(out)
     for cell in cells:
         state = cell_state(out / cell.path, cell.config, resume)

@@ -33,6 +33,16 @@ def test_expansion_is_the_product_with_deterministic_directories() -> None:
     assert [c.cell_id for c in expand(parse_grid(grid()))] == [c.cell_id for c in cells]
 
 
+def test_any_gymnasium_task_gets_a_valid_run_id() -> None:
+    data = grid()
+    data["axes"] = {"tasks": ["gym:Pendulum-v1", "gym:MountainCarContinuous-v0"], "algos": ["sac"], "obs": ["full"]}
+    cells = expand(parse_grid(data), check=False)  # RunConfig validates each run_id
+    ids = [c.config.run_id for c in cells]
+    assert ids[0].startswith("t.gym-Pendulum-v1.sac-full.s0.")  # the colon replaced, a hash added
+    assert len(set(ids)) == 2
+    assert cells[0].cell_id == "gym:Pendulum-v1/sac-full/seed-0"
+
+
 def test_seeds_as_a_list_and_excludes() -> None:
     data = grid(exclude=[{"obs": "guided", "seed": [5]}])
     data["axes"] = {"tasks": ["cartpole"], "algos": ["ppo", "trpo"], "obs": ["partial", "guided"], "seeds": [3, 5]}

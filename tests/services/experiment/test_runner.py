@@ -7,8 +7,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import typer
+import yaml
 
-from pogrl.services.experiment import CELLS_FILE, CellState, cell_state, expand, parse_grid, run_grid
+from pogrl.services.experiment import CELLS_FILE, CellState, GridError, cell_state, expand, parse_grid, run_grid, select
 from pogrl.services.settings import RunConfig
 
 TINY = {"steps": 200, "actors": 1, "envs_per_actor": 2, "chunk_rows": 16, "mixing_interval_s": 0.05,
@@ -69,6 +71,26 @@ def test_resume_continues_an_incomplete_cell_from_its_checkpoint(tmp_path: Path)
     assert len((run_dir / "metrics.jsonl").read_text().splitlines()) == 2  # kept and continued
 
 
+def test_an_incomplete_sac_cell_resumes_only_with_its_replay_saved(tmp_path: Path) -> None:
+    sac = {"tasks": ["gym:Pendulum-v1"], "algos": ["sac"], "obs": ["partial"], "seeds": 1}
+    for every, saved, expected in [(0, False, CellState.RESTART), (5, False, CellState.RESTART),
+                                   (5, True, CellState.RESUME)]:
+        grid = parse_grid({"name": f"sac-{every}", "base": {"steps": 200, "replay_checkpoint_every": every},
+                           "axes": sac})
+        (cell,) = expand(grid, check=False)
+        out = tmp_path / f"{every}-{saved}"
+        run_grid(grid, [cell], out, progress=False, run_cell=FakeTrain(crash={0}), retries=0)
+        run_dir = out / cell.path
+        if saved:
+            (run_dir / "replay.pt").write_bytes(b"x")
+        assert cell_state(run_dir, cell.config, resume=True) is expected, (every, saved)
+        fake = FakeTrain()
+        run_grid(grid, [cell], out, resume=True, progress=False, run_cell=fake)
+        assert fake.calls == [(0, expected is CellState.RESUME)]
+        kept = 2 if expected is CellState.RESUME else 1  # a restart wiped the interrupted run's metrics
+        assert len((run_dir / "metrics.jsonl").read_text().splitlines()) == kept
+
+
 def test_a_finished_run_with_another_config_is_set_aside_and_rerun(tmp_path: Path) -> None:
     grid = parse_grid(tiny_grid(seeds=1))
     run_grid(grid, expand(grid), tmp_path, progress=False, run_cell=FakeTrain())
@@ -114,6 +136,43 @@ def test_a_narrowed_grid_run_into_the_same_directory_keeps_the_other_cells_liste
     run_grid(other, expand(other), tmp_path, progress=False, run_cell=FakeTrain())
     assert [c["path"] for c in json.loads((tmp_path / CELLS_FILE).read_text())["cells"]] == [
         "cartpole/ppo-guided/seed-0"]  # another experiment's listing replaces it
+
+
+def test_only_runs_the_matching_cells_and_lists_the_whole_grid(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from pogrl.services.cli_experiment import register
+
+    app = typer.Typer()
+    register(app)
+    config = tmp_path / "grid.yaml"
+    config.write_text(yaml.safe_dump(tiny_grid(seeds=3)))
+    out = tmp_path / "out"
+    runner = CliRunner()
+    result = runner.invoke(app, ["experiment", str(config), "--out", str(out), "--dry-run", "--only", "*/seed-2",
+                                 "--only", "cartpole/ppo-guided/seed-0"])
+    assert result.exit_code == 0, result.output
+    assert "2 cells" in result.output
+    assert "seed-1" not in result.output
+    result = runner.invoke(app, ["experiment", str(config), "--out", str(out), "--in-process", "--no-progress",
+                                 "--only", "*/seed-1"])
+    assert result.exit_code == 0, result.output
+    assert "1 finished" in result.output
+    assert [p.name for p in (out / "cartpole/ppo-guided").iterdir()] == ["seed-1"]  # nothing else ran
+    listed = [c["path"] for c in json.loads((out / CELLS_FILE).read_text())["cells"]]
+    assert listed == [f"cartpole/ppo-guided/seed-{s}" for s in range(3)]  # the report still expects all three
+    result = runner.invoke(app, ["experiment", str(config), "--dry-run", "--only", "hopper/*"])
+    assert result.exit_code == 2
+    assert "--only 'hopper/*' matches no cell" in result.output
+
+
+def test_select_keeps_grid_order() -> None:
+    cells = expand(parse_grid(tiny_grid(seeds=3)), check=False)
+    chosen = select(cells, ["*seed-2", "*seed-0"])
+    assert [c.seed for c in chosen] == [0, 2]
+    assert select(cells, []) == cells
+    with pytest.raises(GridError, match="matches no cell"):
+        select(cells, ["*seed-0", "pendulum/*"])
 
 
 def test_in_process_with_parallel_is_refused(tmp_path: Path) -> None:
