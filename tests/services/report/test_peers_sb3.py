@@ -106,3 +106,41 @@ def test_peers_write_the_experiment_layout_and_report_reads_them(tmp_path: Path)
                           ("hopper", "sb3-ppo-partial"), ("hopper", "sb3-sac-partial")}
     assert table[("rocksample-4-4", "sb3-trpo-partial")].paper == 8.57
     assert table[("rocksample-4-4", "sb3-ppo-lstm-partial")].label == "SB3 PPO-LSTM"
+
+
+def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() -> None:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    peers = _peers()
+    tally = peers.EpisodeTally(discount=None)
+    options = peers.Options(out=Path("unused"), history=4, quick=True, log_every=64, envs=2, obs_norm=True)
+    env = peers.make_vec_env("hopper", "partial", 4, options, tally)
+    assert isinstance(env, VecNormalize)
+    env.seed(3)
+    env.reset()
+    rng = np.random.default_rng(0)
+    rewards = 0.0
+    for _ in range(150):
+        obs, reward, _, _ = env.step(rng.uniform(-1, 1, (2, 3)).astype(np.float32))
+        raw = env.get_original_obs()
+        expected = np.clip((raw - env.obs_rms.mean) / np.sqrt(env.obs_rms.var + env.epsilon), -5, 5)
+        np.testing.assert_allclose(obs, expected, rtol=1e-5, atol=1e-5)
+        np.testing.assert_array_equal(reward, env.get_original_reward())
+        rewards += float(reward.sum())
+    assert env.obs_rms.count == pytest.approx(2 * (1 + 150), abs=0.01)  # both resets and every step count
+    assert np.abs(obs).max() <= 5.0
+    assert tally.samples == 300
+    assert tally.episodes > 0  # random actions topple the hopper within 150 steps
+    still_open = sum(log._total for log in env.venv.envs)  # the episodes each environment has not finished
+    assert sum(tally.returns) == pytest.approx(rewards - still_open, rel=1e-6)
+    env.close()
+
+
+def test_obs_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
+    _peers().main(["--out", str(tmp_path), "--tasks", "rocksample-4-4", "--algos", "ppo", "--steps", "128",
+                   "--quick", "--log-every", "64", "--obs-norm"])
+    summary = json.loads((tmp_path / "rocksample-4-4/sb3-ppo-partial-obsnorm/seed-0/summary.json").read_text())
+    assert (summary["obs_norm"], summary["global_samples"]) == (True, 128)
+    (row,) = rows(load_experiment(tmp_path))
+    assert (row.group.algo, row.group.obs, row.group.override, row.group.peer) == ("ppo", "partial", "obsnorm", "sb3")
+    assert "obsnorm" in row.label
