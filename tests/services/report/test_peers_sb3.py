@@ -17,6 +17,8 @@ import pytest
 from pogrl.services.report import load_experiment, rows
 
 SCRIPT = Path(__file__).resolve().parents[3] / "benchmarks" / "peers_sb3.py"
+needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None,
+                               reason="Stable-Baselines3 is not installed (pip install -e '.[peers]')")
 
 
 def _peers() -> ModuleType:
@@ -108,6 +110,7 @@ def test_peers_write_the_experiment_layout_and_report_reads_them(tmp_path: Path)
     assert table[("rocksample-4-4", "sb3-ppo-lstm-partial")].label == "SB3 PPO-LSTM"
 
 
+@needs_sb3
 def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() -> None:
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -136,6 +139,7 @@ def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() ->
     env.close()
 
 
+@needs_sb3
 def test_obs_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
     _peers().main(["--out", str(tmp_path), "--tasks", "rocksample-4-4", "--algos", "ppo", "--steps", "128",
                    "--quick", "--log-every", "64", "--obs-norm"])
