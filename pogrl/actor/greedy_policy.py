@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from pogrl.actor.policy import make_acting_policy
+from pogrl.actor.recurrent_policy import RecurrentActingPolicy
 from pogrl.learner.deterministic import DeterministicPolicy
 from pogrl.learner.networks import PolicyNet
 from pogrl.learner.saved_policy import SavedPolicy
@@ -40,7 +41,7 @@ class GreedyPolicy:
             return self._feed_forward(x).numpy()
         if self._state is None or len(self._state) != len(x):
             self._state = self.net.initial_state(len(x))  # type: ignore[operator]
-        features, _, self._state = self.net.features(x.unsqueeze(1), self._state)  # type: ignore[operator]
+        features, self._state = self.net.policy_features(x.unsqueeze(1), self._state)  # type: ignore[operator]
         out = self.net.head(features.squeeze(1))  # type: ignore[operator]
         return (out.argmax(-1) if self.net.spec.kind == "categorical" else out).numpy()  # type: ignore[union-attr]
 
@@ -55,8 +56,10 @@ class SampledPolicy:
         self.policy.reset(starts)
 
     def act(self, inputs: np.ndarray) -> np.ndarray:
-        actions, _ = self.policy.act(np.asarray(inputs, dtype=np.float32))
-        return actions
+        x = np.asarray(inputs, dtype=np.float32)
+        if isinstance(self.policy, RecurrentActingPolicy):
+            return self.policy.act_without_critic(x)[0]
+        return self.policy.act(x)[0]
 
 
 def eval_policy(saved: SavedPolicy, stochastic: bool, seed: int = 0) -> EvalPolicy:

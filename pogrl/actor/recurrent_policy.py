@@ -54,7 +54,17 @@ class RecurrentActingPolicy:
         state = self._ensure(len(frames))
         critic = None if full_frames is None else torch.from_numpy(full_frames).unsqueeze(1)
         features, _, self._state = self.net.features(torch.from_numpy(frames).unsqueeze(1), state, critic)
-        dist = self.net.distribution(features.squeeze(1))
+        return self._sample(features.squeeze(1))
+
+    @torch.no_grad()
+    def act_without_critic(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """As `act`, advancing the policy's LSTM only: test time, where no chunk records the critic's state."""
+        state = self._ensure(len(frames))
+        features, self._state = self.net.policy_features(torch.from_numpy(frames).unsqueeze(1), state)
+        return self._sample(features.squeeze(1))
+
+    def _sample(self, features: torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
+        dist = self.net.distribution(features)
         if self.discrete:
             actions = torch.multinomial(dist.probs, 1, generator=self.generator).squeeze(-1)  # type: ignore[attr-defined]
         else:

@@ -46,11 +46,11 @@ class RunningMeanStd:
         """Standardised inputs, as the policy network computes them from the buffers `write_to` sets."""
         return standardize_inputs(inputs, self.mean.float(), self.std.float())
 
-    def write_to(self, policy: PolicyNet) -> None:
-        """Copy mean and std into the policy's input buffers."""
+    def write_to(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        """Copy mean and std into a network's input buffers (a PolicyNet's obs_mean and obs_std)."""
         with torch.no_grad():
-            policy.obs_mean.copy_(self.mean.float())
-            policy.obs_std.copy_(self.std.float())
+            mean.copy_(self.mean.float())
+            std.copy_(self.std.float())
 
     def state_dict(self) -> dict[str, Any]:
         return {"mean": self.mean.clone(), "var": self.var.clone(), "count": self.count}
@@ -59,3 +59,31 @@ class RunningMeanStd:
         self.mean = state["mean"].double().clone()
         self.var = state["var"].double().clone()
         self.count = float(state["count"])
+
+
+class InputStatistics:
+    """The running statistics of a learner's two inputs: the policy's and the value network's.
+
+    Separate, because with an asymmetric critic the value network reads full-view histories. The
+    policy's mean and std are copied into its buffers (`write_to`) so actors standardise as the
+    learner does; the value network's are applied by the learner (`value_inputs`).
+    """
+
+    def __init__(self, dim: int) -> None:
+        self.policy_stats = RunningMeanStd(dim)
+        self.value_stats = RunningMeanStd(dim)
+
+    def update(self, inputs: torch.Tensor, value_inputs: torch.Tensor, policy: PolicyNet) -> None:
+        self.policy_stats.update(inputs)
+        self.policy_stats.write_to(policy.obs_mean, policy.obs_std)
+        self.value_stats.update(value_inputs)
+
+    def value_inputs(self, inputs: torch.Tensor) -> torch.Tensor:
+        return self.value_stats.apply(inputs)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"input_stats": self.policy_stats.state_dict(), "value_stats": self.value_stats.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.policy_stats.load_state_dict(state["input_stats"])
+        self.value_stats.load_state_dict(state["value_stats"])

@@ -81,6 +81,6 @@ def test_the_statistics_survive_a_checkpoint() -> None:
     restored.load_state_dict(algo.state_dict())
     assert restored.input_stats is not None
     assert algo.input_stats is not None
-    assert restored.input_stats.count == algo.input_stats.count
+    assert restored.input_stats.policy_stats.count == algo.input_stats.policy_stats.count
     torch.testing.assert_close(restored.policy.obs_std, algo.policy.obs_std)
     torch.testing.assert_close(restored.values(inputs), algo.values(inputs))

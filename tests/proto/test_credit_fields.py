@@ -31,8 +31,8 @@ def _reason(message_type: type, raw: dict[str, Any]) -> str:
     return info.value.reason
 
 
-def test_minor_version_is_3() -> None:
-    assert PROTOCOL_MINOR == 3
+def test_minor_version_is_4() -> None:
+    assert PROTOCOL_MINOR == 4
 
 
 def test_credit_fields_round_trip() -> None:

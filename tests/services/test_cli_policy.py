@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -82,3 +84,24 @@ def test_eval_reports_the_discounted_mean_where_the_task_has_a_discount(tmp_path
 def test_eval_of_a_directory_without_a_run_fails_cleanly(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["eval", "--run-dir", str(tmp_path)])
     assert result.exit_code == 2
+
+
+def test_a_recurrent_policy_with_an_asymmetric_critic_evaluates_on_the_partial_view_alone(tmp_path: Path) -> None:
+    """At test time only the policy's LSTM runs: its actions do not depend on the critic (which read
+    full-view frames in training), so they equal those of the same weights with a plain critic."""
+    config = build_config({"task": "gym:Pendulum-v1", "algo": "ppo-lstm", "obs": "partial", "history_length": 1,
+                           **TINY, "ppo_lstm": {"batch_steps": 64, "epochs": 1, "lstm_hidden": 8,
+                                                "critic_view": "full", "obs_norm": True}})
+    train_in_process(config, tmp_path)
+    saved = load_policy(tmp_path)
+    assert saved.spec.critic_full
+    assert saved.spec.obs_norm
+    assert float(saved.state_dict["obs_std"].max()) > 1.5  # the statistics moved and are applied
+    for stochastic in (False, True):
+        report = eval_json("--run-dir", str(tmp_path), "--episodes", "2", *(["--stochastic"] if stochastic else []))
+        assert report["episodes"] == 2
+    plain = dataclasses.replace(saved, spec=msgspec.structs.replace(saved.spec, critic_full=False))
+    frames = np.random.default_rng(0).normal(size=(5, saved.spec.input_dim)).astype(np.float32) * 3.0
+    asymmetric, symmetric = GreedyPolicy(saved), GreedyPolicy(plain)
+    for _ in range(3):  # the state carries over steps
+        np.testing.assert_array_equal(asymmetric.act(frames), symmetric.act(frames))

@@ -24,6 +24,8 @@ class PPOConfig:
     entropy_coef: float = 0.0  # weight of the entropy bonus
     max_grad_norm: float = 0.5  # gradient clipping by global norm
     normalize_advantages: bool = True  # per minibatch
+    obs_norm: bool = False  # standardise the inputs with running statistics, merged after each update (as SB3's
+    # VecNormalize); off by default so that configs saved before it existed still mean what they ran
 
     def __post_init__(self) -> None:
         if self.batch_steps < self.minibatches:

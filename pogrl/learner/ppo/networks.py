@@ -19,6 +19,7 @@ class ActorCritic(nn.Module):
             action_dim=layout.action_dim,
             hidden=list(config.hidden),
             activation=config.activation,
+            obs_norm=config.obs_norm,
         )
         self.policy = PolicyNet(self.spec)
         self.value = ValueNet(layout.input_dim, config.hidden, config.activation)

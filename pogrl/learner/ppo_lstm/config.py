@@ -22,6 +22,8 @@ class PPOLSTMConfig:
     max_grad_norm: float = 0.5  # gradient clipping by global norm
     normalize_advantages: bool = True  # over each minibatch's valid steps
     critic_view: CriticView = "same"  # "full": asymmetric critic, the critic's LSTM reads full-view frames
+    obs_norm: bool = False  # standardise each LSTM's frames with running statistics, merged after each update
+    # (as SB3's VecNormalize); off by default so that configs saved before it existed still mean what they ran
 
     def __post_init__(self) -> None:
         for name in ("batch_steps", "minibatches", "epochs", "lstm_hidden"):

@@ -11,6 +11,7 @@ import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
 
+from pogrl.learner.networks import standardize_inputs
 from pogrl.proto import PolicySpec
 
 State = torch.Tensor  # [n, 4, lstm_hidden]: policy h, policy c, critic h, critic c
@@ -23,7 +24,16 @@ def _run(lstm: nn.LSTM, frames: torch.Tensor, h: torch.Tensor, c: torch.Tensor) 
 
 
 class RecurrentPolicyNet(nn.Module):
-    """What actors run. `spec.input_dim` is one frame, `spec.lstm_hidden` the size of each LSTM."""
+    """What actors run. `spec.input_dim` is one frame, `spec.lstm_hidden` the size of each LSTM.
+
+    With `spec.obs_norm` each LSTM reads its frames standardised, clip((x - mean) / std, -5, 5), with
+    a mean and std of its own (buffers set by the learner; they travel with the weights).
+    """
+
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
+    critic_mean: torch.Tensor
+    critic_std: torch.Tensor
 
     def __init__(self, spec: PolicySpec) -> None:
         super().__init__()
@@ -37,6 +47,10 @@ class RecurrentPolicyNet(nn.Module):
         nn.init.zeros_(self.head.bias)
         if spec.kind == "gaussian":
             self.log_std = nn.Parameter(torch.zeros(spec.action_dim))
+        if spec.obs_norm:
+            for name in ("obs", "critic"):
+                self.register_buffer(f"{name}_mean", torch.zeros(spec.input_dim))
+                self.register_buffer(f"{name}_std", torch.ones(spec.input_dim))
 
     def initial_state(self, n: int) -> State:
         return torch.zeros(n, STATE_ROWS, self.spec.lstm_hidden)
@@ -49,10 +63,20 @@ class RecurrentPolicyNet(nn.Module):
         """
         if self.spec.critic_full and critic_frames is None:
             raise ValueError("this policy's critic reads full-view frames (critic_full): pass critic_frames")
-        policy_out, policy_state = _run(self.lstm, frames, state[:, 0], state[:, 1])
         critic_in = critic_frames if self.spec.critic_full and critic_frames is not None else frames
+        if self.spec.obs_norm:
+            critic_in = standardize_inputs(critic_in, self.critic_mean, self.critic_std)
+        policy_out, policy_state = self.policy_features(frames, state)
         critic_out, critic_state = _run(self.critic_lstm, critic_in, state[:, 2], state[:, 3])
-        return policy_out, critic_out, torch.cat([policy_state, critic_state], dim=1)
+        return policy_out, critic_out, torch.cat([policy_state[:, :2], critic_state], dim=1)
+
+    def policy_features(self, frames: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
+        """The policy LSTM alone (test time: no critic, no full view); the critic's rows of the state
+        are passed through unchanged."""
+        if self.spec.obs_norm:
+            frames = standardize_inputs(frames, self.obs_mean, self.obs_std)
+        policy_out, policy_state = _run(self.lstm, frames, state[:, 0], state[:, 1])
+        return policy_out, torch.cat([policy_state, state[:, 2:]], dim=1)
 
     def distribution(self, features: torch.Tensor) -> Distribution:
         out = self.head(features)

@@ -9,7 +9,7 @@ from typing import Any, Literal, Protocol
 import torch
 
 from pogrl.actor.history import HistoryLayout
-from pogrl.learner.normalizer import RunningMeanStd
+from pogrl.learner.normalizer import InputStatistics
 from pogrl.learner.rollout import RolloutBatch
 from pogrl.learner.trust_region.networks import PolicyAndValue
 from pogrl.learner.trust_region.value import fit_value
@@ -61,8 +61,7 @@ class TrustRegionAgent(ABC):
     def __init__(self, layout: HistoryLayout, settings: TrustRegionSettings) -> None:
         self.settings = settings
         self.model = PolicyAndValue(layout, settings.hidden, settings.activation, settings.obs_norm)
-        self.input_stats = RunningMeanStd(layout.input_dim) if settings.obs_norm else None
-        self.value_stats = RunningMeanStd(layout.input_dim) if settings.obs_norm else None
+        self.input_stats = InputStatistics(layout.input_dim) if settings.obs_norm else None
         self.critic_view = settings.critic_view
         self.policy = self.model.policy
         self.value = self.model.value
@@ -85,17 +84,17 @@ class TrustRegionAgent(ABC):
         return None
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
-        return self.value(inputs if self.value_stats is None else self.value_stats.apply(inputs))
+        return self.value(inputs if self.input_stats is None else self.input_stats.value_inputs(inputs))
 
     def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
-        if self.input_stats is not None and self.value_stats is not None:
-            self.input_stats.update(batch.inputs)
-            self.input_stats.write_to(self.policy)
-            self.value_stats.update(batch.value_inputs)
+        if self.input_stats is not None:
+            self.input_stats.update(batch.inputs, batch.value_inputs, self.policy)
         info = self.policy_step(batch)
         self.rejected_steps += int(info["trust/rejected"])
         started = time.perf_counter()
-        value_inputs = batch.value_inputs if self.value_stats is None else self.value_stats.apply(batch.value_inputs)
+        value_inputs = batch.value_inputs
+        if self.input_stats is not None:
+            value_inputs = self.input_stats.value_inputs(value_inputs)
         info["loss/value"] = fit_value(self.value, self.value_optimizer, value_inputs, batch.returns,
                                        self.settings.vf_iters, self.settings.vf_minibatch, generator,
                                        use_numpy=self.numpy_value_fit)
@@ -104,9 +103,7 @@ class TrustRegionAgent(ABC):
         return info
 
     def state_dict(self) -> dict[str, Any]:
-        stats: dict[str, Any] = {}
-        if self.input_stats is not None and self.value_stats is not None:
-            stats = {"input_stats": self.input_stats.state_dict(), "value_stats": self.value_stats.state_dict()}
+        stats = {} if self.input_stats is None else self.input_stats.state_dict()
         return {"model": self.model.state_dict(), "value_optimizer": self.value_optimizer.state_dict(),
                 "rejected_steps": self.rejected_steps, **stats, **self.extra_state()}
 
@@ -114,7 +111,6 @@ class TrustRegionAgent(ABC):
         self.model.load_state_dict(state["model"])
         self.value_optimizer.load_state_dict(state["value_optimizer"])
         self.rejected_steps = int(state["rejected_steps"])
-        if self.input_stats is not None and self.value_stats is not None:
-            self.input_stats.load_state_dict(state["input_stats"])
-            self.value_stats.load_state_dict(state["value_stats"])
+        if self.input_stats is not None:
+            self.input_stats.load_state_dict(state)
         self.load_extra_state(state)
