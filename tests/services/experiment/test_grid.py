@@ -176,7 +176,8 @@ def test_the_grids_added_to_the_exact_grid_differ_from_it_only_in_task_and_seed(
     exact = expand(load_grid(EXPERIMENTS / "mujoco-copos-exact.yaml"), check=False)
     hopper = {c.method: c for c in exact if c.task == "hopper" and c.seed == 0}
     added = expand(load_grid(EXPERIMENTS / f"{name}.yaml"), check=False)
-    assert {c.task for c in added} == tasks and {c.seed for c in added} == seeds
+    assert {c.task for c in added} == tasks
+    assert {c.seed for c in added} == seeds
     assert {c.method for c in added} == {"copos-partial", "copos-guided"}
     assert not {c.path for c in added} & {c.path for c in exact}
     for cell in added:
