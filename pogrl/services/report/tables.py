@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from pogrl.scheduler import default_n_mix
 from pogrl.services.report.collect import Experiment, Group
+from pogrl.services.report.comparison import markdown_section
 from pogrl.services.report.paper import PAPER_SEEDS, paper_label, paper_steps, paper_value
 from pogrl.services.report.stats import MeanSE, mean_se
 
@@ -89,7 +90,7 @@ def markdown(experiment: Experiment, table: list[Row]) -> str:
         steps = f"{g.steps:,}" if g.steps is not None else "-"
         lines.append(f"| {g.task} | {row.label} | {row.stat.n}/{row.seeds_expected} | {steps} | "
                      f"{row.stat.format()} | {_number(row.paper)} | {row.notes()} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + markdown_section(table)) + "\n"
 
 
 CSV_FIELDS = ["task", "method", "label", "algo", "obs", "override", "peer", "metric", "seeds", "seeds_expected",
