@@ -208,7 +208,12 @@ class LearnerCore(ABC):
             return_last40=self.episodes.mean_return(),
             dropped=dict(self.counters.dropped),
             duplicates=self.counters.duplicates,
+            iteration_start_samples=self.iteration_start_samples(),
         )
+
+    def iteration_start_samples(self) -> int | None:
+        """The accepted count where the current iteration's batch began; None where the learner has no batches."""
+        return None
 
 
 def _finite_or_none(value: float | None) -> float | None:

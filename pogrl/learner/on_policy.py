@@ -120,6 +120,9 @@ class OnPolicyLearner(LearnerCore):
         metrics["time/update_s"] = time.perf_counter() - started
         return metrics
 
+    def iteration_start_samples(self) -> int | None:
+        return self.counters.accepted_samples - self._batch_samples
+
     def state_dict(self) -> dict[str, Any]:
         """Everything a resumed learner needs; the batch in progress is not kept (its samples are
         not counted as accepted either, so the global counter stays exact)."""

@@ -198,6 +198,8 @@ class SampleReport(_Message, frozen=True, omit_defaults=True):
     sample_limit: NonNegInt | None = None  # off-policy: the accepted count the update-to-data rule allows
     # now (never above the budget); the scheduler grants credits up to it. None: no credit pacing
     actors: ActorMap = {}  # off-policy: per actor id, its accepted samples and the chunks seen
+    iteration_start_samples: NonNegInt | None = None  # on-policy: accepted_samples when the batch of the
+    # current iteration began (p_partial is one value per batch, taken at that count). None: not said
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -205,6 +207,9 @@ class SampleReport(_Message, frozen=True, omit_defaults=True):
         by_actor = sum(entry.accepted for entry in self.actors.values())
         if by_actor > self.accepted_samples:
             raise ProtocolError("schema", f"actors accepted {by_actor} > accepted_samples {self.accepted_samples}")
+        start = self.iteration_start_samples
+        if start is not None and start > self.accepted_samples:
+            raise ProtocolError("schema", f"iteration_start_samples {start} > accepted_samples {self.accepted_samples}")
 
 
 CommandName = Literal["pause", "resume", "checkpoint", "stop", "set_schedule"]

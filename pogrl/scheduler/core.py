@@ -63,12 +63,9 @@ class SchedulerCore:
         if behind and not self._restored:
             return credits
         self._restored = False
-        # the first report of an iteration precedes every sample of its batch: actors act on a version only
-        # once a MixingState carries it, and that MixingState follows this report
-        started = report.iteration != self.state.iteration
         new = replace(
             self.state,
-            iteration_start_samples=report.accepted_samples if started else self.state.iteration_start_samples,
+            iteration_start_samples=self._iteration_start(report),
             global_samples=report.accepted_samples,
             iteration=report.iteration,
             policy_version=report.policy_version,
@@ -82,6 +79,16 @@ class SchedulerCore:
             self.schedule, self._pending = self._pending[1], None
             changed = True
         return changed or credits
+
+    def _iteration_start(self, report: SampleReport) -> int:
+        """Where the batch of the report's iteration began. A learner of minor 5 on says so; for an older
+        one, the first report of an iteration precedes every sample of its batch (actors act on a version
+        only once a MixingState carries it, and that MixingState follows this report), which fails when
+        that report was missed, as by a scheduler restored from a file an iteration behind."""
+        if report.iteration_start_samples is not None:
+            return report.iteration_start_samples
+        started = report.iteration != self.state.iteration
+        return report.accepted_samples if started else self.state.iteration_start_samples
 
     def set_actor_alive(self, actor_id: str, alive: bool, now: float | None = None) -> bool:
         """Membership (an actor's liveliness token came or went); True when the broadcast changed."""

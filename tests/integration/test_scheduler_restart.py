@@ -91,7 +91,9 @@ def test_a_restarted_scheduler_continues_the_count_and_the_schedule(tmp_path: Pa
         # do not step) until the learner's next report brings the exact count
         assert first.global_samples >= saved["global_samples"] > 0  # not from zero
         assert saved["schedule"] == {"kind": "LinearSchedule", "n_mix": COMMANDED_N_MIX}
-        assert all(m.p_partial == pytest.approx(per_batch(m)) for m in seen)  # not the config's
+        off_schedule = [(m.iteration, m.global_samples, m.phase, m.p_partial) for m in seen
+                        if m.p_partial != pytest.approx(per_batch(m))]
+        assert off_schedule == []  # not the config's
         training = [m for m in seen if m.phase == "training"]
         assert training[0].global_samples >= last_old.global_samples  # actors act on a count that went on
         assert all(m.phase == "waiting" for m in seen[: seen.index(training[0])])

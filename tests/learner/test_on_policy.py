@@ -337,3 +337,18 @@ def test_an_asymmetric_critic_values_the_full_view_while_the_policy_keeps_the_ac
     symmetric = assemble(episode.chunks, LAYOUT, "acted", value_fn, GAMMA, LAM)
     assert symmetric.critic_inputs is None
     assert symmetric.value_inputs is symmetric.inputs
+
+
+def test_the_report_says_where_the_current_batch_began_also_after_a_resume(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    assert learner.report().iteration_start_samples == 0
+    learner.ingest(make_episode(8, seed=1, max_rows=8).chunks[0])
+    assert learner.report().iteration_start_samples == 0  # the first batch, full, not trained yet
+    learner.update()
+    learner.ingest(make_episode(3, seed=2, seq=1, episode_id=1, policy_version=1).chunks[0])
+    report = learner.report()
+    assert (report.accepted_samples, report.iteration, report.iteration_start_samples) == (11, 1, 8)
+    resumed = _learner(target=100)
+    resumed.load_state_dict(learner.state_dict())  # the batch in progress is not kept, nor counted
+    report = resumed.report()
+    assert (report.accepted_samples, report.iteration, report.iteration_start_samples) == (8, 1, 8)

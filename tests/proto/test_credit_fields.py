@@ -31,8 +31,8 @@ def _reason(message_type: type, raw: dict[str, Any]) -> str:
     return info.value.reason
 
 
-def test_minor_version_is_4() -> None:
-    assert PROTOCOL_MINOR == 4
+def test_minor_version_is_5() -> None:
+    assert PROTOCOL_MINOR == 5
 
 
 def test_credit_fields_round_trip() -> None:
@@ -128,3 +128,13 @@ def test_bad_report_fields_are_schema(changes: dict[str, Any], why: str) -> None
 def test_constructing_a_bad_line_fails_too() -> None:
     with pytest.raises(ProtocolError):
         ActorCredit(granted=1, accepted=2, seen_below=0)
+
+
+def test_the_batch_start_round_trips_is_left_out_when_unset_and_may_not_pass_the_count() -> None:
+    report = msgspec.structs.replace(G.sample_report(), iteration_start_samples=0)
+    assert msgpack.unpackb(encode(report))["iteration_start_samples"] == 0
+    assert Decoder(SampleReport).decode(encode(report)) == report
+    assert Decoder(SampleReport).decode(encode(G.sample_report())).iteration_start_samples is None
+    raw = msgpack.unpackb(encode(G.sample_report()))
+    assert _reason(SampleReport, {**raw, "iteration_start_samples": raw["accepted_samples"] + 1}) == "schema"
+    assert _reason(SampleReport, {**raw, "iteration_start_samples": -1}) == "schema"

@@ -255,7 +255,8 @@ def test_not_a_map_is_schema(value: object) -> None:
 )
 def test_missing_required_field(stem: str) -> None:
     message = G.golden_messages()[stem]
-    optional = {"args", "issued_by", "counters", "policy_state", "credits", "sample_limit", "actors"}
+    optional = {"args", "issued_by", "counters", "policy_state", "credits", "sample_limit", "actors",
+                "iteration_start_samples"}
     for field in message.__struct_fields__:
         if field in optional:
             continue

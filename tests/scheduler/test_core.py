@@ -104,3 +104,22 @@ def test_on_policy_p_partial_is_one_value_per_batch_and_survives_a_restart() -> 
     assert restored.p_partial() == pytest.approx(250 / 500)
     restored.on_report(report(510, iteration=2, policy_version=2))
     assert restored.p_partial() == pytest.approx(1.0)
+
+
+def test_a_scheduler_restored_an_iteration_behind_takes_the_batch_start_the_learner_reports() -> None:
+    """The saved state is at iteration 1 (batch from 250); the learner is already 60 samples into
+    iteration 2, whose batch began at 500. An older learner (no iteration_start_samples) leaves the
+    scheduler to guess from the first report it sees, which is mid-batch here."""
+    core = SchedulerCore("run", 1000, LinearSchedule(1000), per_iteration=True)
+    core.on_report(report(250, iteration=1, policy_version=1, iteration_start_samples=250))
+    saved = core.state_dict()
+    restored = SchedulerCore("run", 1000, LinearSchedule(1000), per_iteration=True)
+    restored.load_state_dict(saved)
+    restored.on_report(report(560, iteration=2, policy_version=2, iteration_start_samples=500))
+    assert restored.p_partial() == pytest.approx(0.5)
+    restored.on_report(report(700, iteration=2, policy_version=2, iteration_start_samples=500))
+    assert restored.p_partial() == pytest.approx(0.5)  # one value per batch
+    guessing = SchedulerCore("run", 1000, LinearSchedule(1000), per_iteration=True)
+    guessing.load_state_dict(saved)
+    guessing.on_report(report(560, iteration=2, policy_version=2))
+    assert guessing.p_partial() == pytest.approx(0.56)  # what minor 4 and older learners get
