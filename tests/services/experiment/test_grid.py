@@ -166,21 +166,24 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
         assert cell.config.run_id.startswith("lunarlander-band.")  # lands in the band grid's directory
 
 
-@pytest.mark.parametrize(("name", "tasks", "seeds"), [
-    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum"}, {5, 6, 7, 8, 9}),
-    ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4}),
+@pytest.mark.parametrize(("name", "tasks", "seeds", "methods", "changed"), [
+    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum"}, {5, 6, 7, 8, 9},
+     {"copos-partial", "copos-guided"}, set()),
+    ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4},
+     {"copos-partial", "copos-guided"}, set()),
+    ("mujoco-copos-exact-relabel", {"hopper"}, {0, 1, 2, 3, 4}, {"copos-guided-relabel"}, {"guided_mode"}),
 ])
-def test_the_grids_added_to_the_exact_grid_differ_from_it_only_in_task_and_seed(
-    name: str, tasks: set[str], seeds: set[int],
+def test_the_grids_added_to_the_exact_grid_differ_from_it_only_where_they_say(
+    name: str, tasks: set[str], seeds: set[int], methods: set[str], changed: set[str],
 ) -> None:
     exact = expand(load_grid(EXPERIMENTS / "mujoco-copos-exact.yaml"), check=False)
-    hopper = {c.method: c for c in exact if c.task == "hopper" and c.seed == 0}
+    hopper = {c.obs: c for c in exact if c.task == "hopper" and c.seed == 0}
     added = expand(load_grid(EXPERIMENTS / f"{name}.yaml"), check=False)
     assert {c.task for c in added} == tasks
     assert {c.seed for c in added} == seeds
-    assert {c.method for c in added} == {"copos-partial", "copos-guided"}
+    assert {c.method for c in added} == methods
     assert not {c.path for c in added} & {c.path for c in exact}
     for cell in added:
-        ours, theirs = cell.config.model_dump(), hopper[cell.method].config.model_dump()
-        assert {key for key in ours if ours[key] != theirs[key]} <= {"run_id", "seed", "task"}
+        ours, theirs = cell.config.model_dump(), hopper[cell.obs].config.model_dump()
+        assert {key for key in ours if ours[key] != theirs[key]} - {"run_id", "seed", "task"} == changed
         assert cell.config.run_id.startswith("mujoco-copos-exact.")  # lands beside the exact grid's runs
