@@ -170,7 +170,7 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
     ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum"}, {5, 6, 7, 8, 9},
      {"copos-partial", "copos-guided"}, set()),
     ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4},
-     {"copos-partial", "copos-guided"}, set()),
+     {"copos-partial", "copos-guided", "copos-full"}, set()),
     ("mujoco-copos-exact-relabel", {"hopper"}, {0, 1, 2, 3, 4}, {"copos-guided-relabel"}, {"guided_mode"}),
 ])
 def test_the_grids_added_to_the_exact_grid_differ_from_it_only_where_they_say(
