@@ -167,7 +167,7 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
 
 
 @pytest.mark.parametrize(("name", "tasks", "seeds", "methods", "changed"), [
-    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum"}, {5, 6, 7, 8, 9},
+    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum", "halfcheetah"}, {5, 6, 7, 8, 9},
      {"copos-partial", "copos-guided"}, set()),
     ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4},
      {"copos-partial", "copos-guided", "copos-full"}, set()),
