@@ -66,7 +66,7 @@ def comparisons(table: list[Row]) -> list[Comparison]:
     return out
 
 
-def _number(value: float | None) -> str:
+def _signed(value: float | None) -> str:
     return "-" if value is None else f"{value:+.2f}"
 
 
@@ -88,5 +88,5 @@ def markdown_section(table: list[Row]) -> list[str]:
     for c in found:
         combined = "-" if c.combined_se is None else f"{c.combined_se:.2f}"
         lines.append(f"| {c.guided.group.task} | {c.guided.label} | {c.partial.label} | "
-                     f"{c.guided.stat.n} / {c.partial.stat.n} | {_number(c.difference)} | {combined} | {c.verdict} |")
+                     f"{c.guided.stat.n} / {c.partial.stat.n} | {_signed(c.difference)} | {combined} | {c.verdict} |")
     return lines
