@@ -13,6 +13,7 @@ from pogrl.services.cli_api import register
 from pogrl.services.cli_cluster import register as register_cluster
 from pogrl.services.cli_experiment import register as register_experiment
 from pogrl.services.cli_policy import register as register_policy
+from pogrl.services.cli_probe import register as register_probe
 from pogrl.services.cli_robot import register as register_robot
 from pogrl.services.role import bus_settings_for, serve_role
 from pogrl.services.settings import ConfigError, RunConfig, load_config
@@ -23,6 +24,7 @@ register(app)
 register_cluster(app)
 register_experiment(app)
 register_policy(app)
+register_probe(app)
 register_robot(app)
 
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]

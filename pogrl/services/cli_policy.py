@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import gymnasium as gym
 import numpy as np
 import typer
 
 from pogrl.services.settings import ConfigError, RunConfig, load_config
+
+if TYPE_CHECKING:
+    from pogrl.actor.tasks import Task
+    from pogrl.learner.saved_policy import SavedPolicy
 
 RunDirOpt = Annotated[Path, typer.Option("--run-dir", help="A run directory (config.yaml and policy.pt).")]
 
@@ -29,6 +33,18 @@ def run_config(run_dir: Path) -> RunConfig:
     except (ConfigError, OSError) as error:
         typer.echo(f"{run_dir}: {error}", err=True)
         raise typer.Exit(2) from error
+
+
+def run_task_and_policy(config: RunConfig, run_dir: Path) -> tuple[Task, SavedPolicy]:
+    """The run's task and its saved policy; ValueError when there is no policy or the two no longer fit."""
+    from pogrl.actor.core import task_layout
+    from pogrl.learner.saved_policy import load_policy
+
+    saved = load_policy(run_dir)
+    task = config.make_task()
+    if task_layout(task, saved.layout.length) != saved.layout:
+        raise ValueError(f"the run's task no longer matches its policy's input layout {saved.layout}")
+    return task, saved
 
 
 def export(
@@ -79,7 +95,6 @@ def evaluate(
 ) -> None:
     """Test-time evaluation on this machine (no bus): JSON with the mean return, its standard error,
     the success rate where the task defines success and the discounted mean where it has a discount."""
-    from pogrl.actor.core import task_layout
     from pogrl.actor.evaluation import EvalSettings
     from pogrl.actor.evaluation import evaluate as run_evaluation
     from pogrl.actor.greedy_policy import eval_policy
@@ -87,18 +102,14 @@ def evaluate(
     from pogrl.actor.robot.driver import RobotDriver
     from pogrl.actor.robot.sim import robot_driver, sim_robot_spec
     from pogrl.actor.robot.task_driver import TaskDriver
-    from pogrl.learner.saved_policy import load_policy
 
     if obs not in ("partial", "full"):
         typer.echo(f"--obs must be partial or full, got {obs!r}", err=True)
         raise typer.Exit(2)
     config = run_config(run_dir)
     try:
-        saved = load_policy(run_dir)
+        task, saved = run_task_and_policy(config, run_dir)
         robot_config = load_robot_config(robot) if robot else None
-        task = config.make_task()
-        if task_layout(task, saved.layout.length) != saved.layout:
-            raise ValueError(f"the run's task no longer matches its policy's input layout {saved.layout}")
         driver: RobotDriver
         if robot_config is None:
             driver = TaskDriver(task)
