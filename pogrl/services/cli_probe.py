@@ -24,10 +24,14 @@ def probe(
     stochastic: Annotated[bool, typer.Option(help="A run's policy samples its actions, as in training.")] = True,
     epochs: Annotated[int, typer.Option(min=1, help="MLP training epochs.")] = 40,
     seed: Annotated[int, typer.Option(help="Seeds episodes, actions and the fits.")] = 0,
+    torch_threads: Annotated[int, typer.Option(min=1, help="Threads for the MLP fits, as a run's torch_threads.")]
+    = 1,
     out: Annotated[Path | None, typer.Option(help="Also write the result as JSON here.")] = None,
 ) -> None:
     """Fit the entries the partial view hides from the newest partial frame and from the whole history
     (ridge regression and an MLP, scored on held-out episodes) and print R^2 per entry as Markdown."""
+    import torch
+
     from pogrl.actor.greedy_policy import eval_policy
     from pogrl.actor.tasks import make_task
     from pogrl.learner.recoverability import ProbeSettings
@@ -40,6 +44,7 @@ def probe(
     if mask is not None and run_dir is not None:
         typer.echo("--mask goes with --task; a run's view comes from its config", err=True)
         raise typer.Exit(2)
+    torch.set_num_threads(torch_threads)
     settings = ProbeSettings(epochs=epochs, seed=seed)
     try:
         if run_dir is not None:

@@ -27,6 +27,7 @@ INPUTS = ("frame", "history")  # the newest frame [flag, view, previous action];
 class HiddenEntry:
     dim: int
     name: str
+    std: float  # the entry's standard deviation over the probed steps: R^2 is relative to its spread
     r2: dict[str, float]  # "frame/linear", "frame/mlp", "history/linear", "history/mlp"
 
 
@@ -53,11 +54,12 @@ class HistoryProbe:
                 f"(mean return {self.mean_return:.2f}), {self.hidden_steps:,} of them with something hidden; "
                 f"history of {self.history_length} frames. Held-out R^2 over those steps of each hidden entry, "
                 "from the newest partial frame and from the whole history.")
-        header = "| hidden entry | " + " | ".join(c.replace("/", ", ") for c in columns()) + " |"
-        lines = [head, "", header, "|---|" + "---|" * len(columns())]
+        header = "| hidden entry | std | " + " | ".join(c.replace("/", ", ") for c in columns()) + " |"
+        lines = [head, "", header, "|---|---|" + "---|" * len(columns())]
         for entry in self.entries:
-            lines.append(f"| {entry.name} | " + " | ".join(_r2(entry.r2[c]) for c in columns()) + " |")
-        lines.append("| mean | " + " | ".join(_r2(self.mean_r2(c)) for c in columns()) + " |")
+            scores = " | ".join(_r2(entry.r2[c]) for c in columns())
+            lines.append(f"| {entry.name} | {entry.std:.3g} | {scores} |")
+        lines.append("| mean | | " + " | ".join(_r2(self.mean_r2(c)) for c in columns()) + " |")
         return "\n".join(lines)
 
 
@@ -86,10 +88,12 @@ def probe(task: Task, policy: EvalPolicy | None, layout: HistoryLayout | None, s
     if not hidden:
         raise ValueError(f"task {task.task_id!r}: the partial view hid nothing in {recorded} steps")
     inputs = {"frame": data.history[:, : layout.frame_dim], "history": data.history}
-    scores = recoverability(inputs, data.full[:, list(hidden)], data.episode, settings)
+    targets = data.full[:, list(hidden)]
+    scores = recoverability(inputs, targets, data.episode, settings)
+    spread = targets.std(axis=0)
     names = task.observation_names
     entries = [
-        HiddenEntry(dim, names[dim] if dim < len(names) else f"dim {dim}",
+        HiddenEntry(dim, names[dim] if dim < len(names) else f"dim {dim}", float(spread[i]),
                     {f"{source}/{regressor}": float(scores[source][regressor][i])
                      for source in INPUTS for regressor in REGRESSORS})
         for i, dim in enumerate(hidden)

@@ -25,6 +25,7 @@ def cartpole_probe() -> HistoryProbe:
 
 def test_the_history_recovers_velocities_the_newest_frame_lacks(cartpole_probe: HistoryProbe) -> None:
     assert [e.dim for e in cartpole_probe.entries] == [1, 3]
+    assert all(e.std > 0 for e in cartpole_probe.entries)
     for entry in cartpole_probe.entries:
         assert entry.r2["history/linear"] > 0.9  # a position difference is a velocity
         assert entry.r2["history/linear"] > entry.r2["frame/linear"] + 0.25
