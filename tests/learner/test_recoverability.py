@@ -69,3 +69,15 @@ def test_an_unknown_regressor_is_named() -> None:
     x, _ = _rows(20)
     with pytest.raises(ValueError, match="unknown regressor 'tree'"):
         fit_predict("tree", x, x, x, FAST)
+
+
+def test_validation_rows_stop_the_mlp_before_it_memorises_noise() -> None:
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=(300, 20)), rng.normal(size=(300, 1))
+    train = np.arange(300) < 200
+    settings = ProbeSettings(epochs=150, hidden=(64,), batch_size=32)
+    memorised = r2_scores(y[~train], fit_predict("mlp", x[train], y[train], x[~train], settings))[0]
+    stopped = r2_scores(y[~train], fit_predict("mlp", x[train], y[train], x[~train], settings,
+                                               validation=np.arange(200) >= 150))[0]
+    assert memorised < -0.3
+    assert stopped > -0.15
