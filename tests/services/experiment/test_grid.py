@@ -172,8 +172,8 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
     ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4},
      {"copos-partial", "copos-guided", "copos-full"}, set()),
     ("mujoco-copos-exact-relabel", {"hopper"}, {0, 1, 2, 3, 4}, {"copos-guided-relabel"}, {"guided_mode"}),
-    ("mujoco-copos-exact-critic", {"hopper"}, {0, 1, 2, 3, 4}, {"copos-partial-critic-full", "copos-guided-critic-full"},
-     {"copos"}),
+    ("mujoco-copos-exact-critic", {"hopper"}, {0, 1, 2, 3, 4},
+     {"copos-partial-critic-full", "copos-guided-critic-full"}, {"copos"}),
     ("mujoco-copos-exact-critic-tasks", {"swimmer", "walker2d", "inverted-double-pendulum"}, {0, 1, 2, 3, 4},
      {"copos-partial-critic-full"}, {"copos"}),
 ])
