@@ -47,7 +47,11 @@ class HistoryProbe:
         return float(np.mean(values)) if values else math.nan
 
     def as_dict(self) -> dict[str, Any]:
-        return asdict(self) | {"mean_r2": {c: self.mean_r2(c) for c in columns()}}
+        """Plain JSON: an R^2 that is undefined (a constant entry) is None."""
+        data = asdict(self) | {"mean_r2": {c: self.mean_r2(c) for c in columns()}}
+        for scores in [entry["r2"] for entry in data["entries"]] + [data["mean_r2"]]:
+            scores.update({c: None for c, value in scores.items() if math.isnan(value)})
+        return data
 
     def markdown(self) -> str:
         head = (f"{self.task}, behaviour {self.behaviour}: {self.steps:,} steps in {self.episodes:,} episodes "

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -90,3 +92,11 @@ def test_cli_lets_a_trained_policy_act(tmp_path: Path) -> None:
     assert code == 0, output
     assert f"behaviour {tmp_path}" in output
     assert "history of 3 frames" in output
+
+
+def test_an_undefined_r2_is_null_in_the_json(cartpole_probe: HistoryProbe) -> None:
+    entry = dataclasses.replace(cartpole_probe.entries[0], r2=dict.fromkeys(columns(), math.nan))
+    data = dataclasses.replace(cartpole_probe, entries=[entry]).as_dict()
+    assert set(data["entries"][0]["r2"].values()) == {None}
+    assert set(data["mean_r2"].values()) == {None}
+    json.dumps(data, allow_nan=False)
