@@ -107,10 +107,13 @@ def run_with_a_slow_actor(tmp_path: Path, settings: dict[str, Any], actors: int 
 
 
 def assert_much_slower(log: ChunkLog, factor: int) -> None:
-    """The slow actor contributed less than 1/factor of any fast one's samples."""
+    """The slow actor contributed less than 1/factor of a fast one's mean share. Not of every fast one's:
+    a fast actor whose process starts late on a loaded machine gets less of the run (CI beside two
+    training runs saw 220 and 668 samples from the fast two, 112 from the slow one)."""
     fast = [n for actor, n in log.samples.items() if actor != SLOW]
     assert len(fast) == ACTORS - 1
-    assert 0 < log.samples[SLOW] * factor < min(fast)
+    assert all(n > 0 for n in fast)
+    assert 0 < log.samples[SLOW] * factor < sum(fast) / len(fast)
 
 
 @pytest.mark.parametrize("actors", [pytest.param(1, marks=pytest.mark.slow), ACTORS])  # 1: for comparison
