@@ -191,3 +191,14 @@ def test_the_grids_added_to_the_exact_grid_differ_from_it_only_where_they_say(
         ours, theirs = cell.config.model_dump(), hopper[cell.obs].config.model_dump()
         assert {key for key in ours if ours[key] != theirs[key]} - {"run_id", "seed", "task"} == changed
         assert cell.config.run_id.startswith("mujoco-copos-exact.")  # lands beside the exact grid's runs
+
+
+def test_the_rocksample_5_7_grid_is_the_4_4_grid_on_the_larger_board_at_the_paper_budget() -> None:
+    small = {(c.method, c.seed): c for c in expand(load_grid(EXPERIMENTS / "rocksample-4-4.yaml"), check=False)}
+    large = expand(load_grid(EXPERIMENTS / "rocksample-5-7.yaml"), check=False)
+    assert len(large) == len(small) == 25
+    for cell in large:
+        twin = small[cell.method, cell.seed]
+        assert (cell.task, cell.config.steps) == ("rocksample-5-7", 10_000_000)
+        ours, theirs = cell.config.model_dump(), twin.config.model_dump()
+        assert {key for key in ours if ours[key] != theirs[key]} == {"run_id", "task", "steps"}
