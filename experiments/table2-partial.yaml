@@ -15,12 +15,17 @@ axes:
   algos: [copos, trpo, ppo, ppo-lstm, sac]
   obs: [partial, guided]
   seeds: 50
-task_overrides:  # the paper's budgets; COPOS/TRPO batch 5000 on RockSample/LunarLander (default), 2000 on MuJoCo
+# the paper's budgets; COPOS/TRPO batch 5000 on RockSample/LunarLander (default), 2000 on MuJoCo. PPO and
+# PPO-LSTM standardise their input on MuJoCo: the paper's PPO settings (2048 steps, 32 minibatches) are
+# OpenAI baselines' ppo2 MuJoCo script's, which wraps the task in VecNormalize; with it our PPO is at the
+# paper's PPO on Hopper and Swimmer (5 seeds, docs/results/mujoco/ppo). Not on RockSample or LunarLander.
+task_overrides:
   rocksample-4-4: {steps: 3000000}
   rocksample-5-7: {steps: 10000000}
   lunarlander-pomdp: {steps: 5000000}
   noisy-lunarlander: {steps: 10000000}
-  halfcheetah: &mujoco {steps: 1000000, copos: {batch_steps: 2000}, trpo: {batch_steps: 2000}}
+  halfcheetah: &mujoco {steps: 1000000, copos: {batch_steps: 2000}, trpo: {batch_steps: 2000},
+                        ppo: {obs_norm: true}, ppo_lstm: {obs_norm: true}}
   hopper: *mujoco
   inverted-double-pendulum: *mujoco
   reacher: *mujoco

@@ -123,6 +123,9 @@ def test_the_paper_grids_expand_with_the_paper_budgets() -> None:
     assert by[("hopper", "copos")].copos.batch_steps == 2000
     assert by[("hopper", "trpo")].trpo.batch_steps == 2000
     assert by[("lunarlander-pomdp", "copos")].copos.batch_steps == 5000
+    assert by[("hopper", "ppo")].ppo.obs_norm
+    assert by[("swimmer", "ppo-lstm")].ppo_lstm.obs_norm
+    assert not by[("lunarlander-pomdp", "ppo")].ppo.obs_norm  # baselines standardised MuJoCo input only
     table1 = expand(load_grid(EXPERIMENTS / "table1-full.yaml"), check=False)
     assert {c.obs for c in table1} == {"full"}
     assert {c.config.steps for c in table1 if c.task == "noisy-lunarlander"} == {5_000_000}
