@@ -170,8 +170,8 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
 
 
 @pytest.mark.parametrize(("name", "tasks", "seeds", "methods", "changed"), [
-    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum", "halfcheetah"}, {5, 6, 7, 8, 9},
-     {"copos-partial", "copos-guided"}, set()),
+    ("mujoco-copos-exact-seeds", {"hopper", "swimmer", "inverted-double-pendulum", "halfcheetah", "walker2d"},
+     {5, 6, 7, 8, 9}, {"copos-partial", "copos-guided"}, set()),
     ("mujoco-copos-exact-tasks", {"halfcheetah", "walker2d"}, {0, 1, 2, 3, 4},
      {"copos-partial", "copos-guided", "copos-full"}, set()),
     ("mujoco-copos-exact-relabel", {"hopper"}, {0, 1, 2, 3, 4}, {"copos-guided-relabel"}, {"guided_mode"}),
@@ -179,8 +179,8 @@ def test_the_reduced_nmix_grid_differs_from_the_band_grid_only_in_n_mix() -> Non
      {"copos-partial-critic-full", "copos-guided-critic-full"}, {"copos"}),
     ("mujoco-copos-exact-critic-tasks", {"swimmer", "walker2d", "inverted-double-pendulum"}, {0, 1, 2, 3, 4},
      {"copos-partial-critic-full", "copos-guided-critic-full"}, {"copos"}),
-    ("mujoco-copos-exact-critic-seeds", {"hopper", "swimmer", "inverted-double-pendulum"}, {5, 6, 7, 8, 9},
-     {"copos-partial-critic-full", "copos-guided-critic-full"}, {"copos"}),
+    ("mujoco-copos-exact-critic-seeds", {"hopper", "swimmer", "inverted-double-pendulum", "walker2d"},
+     {5, 6, 7, 8, 9}, {"copos-partial-critic-full", "copos-guided-critic-full"}, {"copos"}),
 ])
 def test_the_grids_added_to_the_exact_grid_differ_from_it_only_where_they_say(
     name: str, tasks: set[str], seeds: set[int], methods: set[str], changed: set[str],
