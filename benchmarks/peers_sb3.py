@@ -15,8 +15,10 @@ peer rows:
 
 `--obs-norm` standardises the peer's input with running statistics (SB3's VecNormalize, observations
 only, clipped to +-5), as our COPOS and TRPO do (the lab's baselines obfilter) and as baselines'
-PPO did on MuJoCo; its runs go to `sb3-ALGO-VIEW-obsnorm`, a row of their own. Returns are always
-the environment's own rewards.
+PPO did on MuJoCo; its runs go to `sb3-ALGO-VIEW-obsnorm`, a row of their own. `--reward-norm` also
+divides the rewards the learner sees by a running standard deviation of their discounted sum
+(VecNormalize's reward scaling, gamma 0.99), as baselines' PPO did on MuJoCo too; `-rewnorm` is added
+to the row's name. Returns are always the environment's own rewards.
 
 `--envs N` steps N environments together in this one process (SB3's DummyVecEnv), as one of our
 actors steps several boards or landers: each update still sees the paper's number of samples (PPO
@@ -162,34 +164,41 @@ class Options:
     log_every: int
     envs: int
     obs_norm: bool = False
+    reward_norm: bool = False
 
 
 OBS_CLIP = 5.0  # as our networks' clip((x - mean) / std, -5, 5)
 
 
-def method_name(algo: str, view: str, obs_norm: bool) -> str:
-    """The run's method directory: sb3-ALGO-VIEW, with -obsnorm (an override row) for standardised input."""
-    return f"sb3-{algo}-{view}" + ("-obsnorm" if obs_norm else "")
+REWARD_GAMMA = 0.99  # SB3's default discount for PPO and TRPO, so the scaled return is the one they estimate
+
+
+def method_name(algo: str, view: str, obs_norm: bool, reward_norm: bool = False) -> str:
+    """The run's method directory: sb3-ALGO-VIEW, with -obsnorm and -rewnorm (an override row) for
+    standardised input and scaled rewards."""
+    return f"sb3-{algo}-{view}" + ("-obsnorm" if obs_norm else "") + ("-rewnorm" if reward_norm else "")
 
 
 def make_vec_env(task: str, view: str, length: int, options: Options, tally: EpisodeTally) -> Any:
     """`options.envs` logged environments in this process (one core, as one of our actors), standardised
-    with `options.obs_norm`; the tally sits inside, so it counts the environment's own rewards."""
+    with `options.obs_norm`, rewards scaled with `options.reward_norm`; the tally sits inside, so it counts
+    the environment's own rewards."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     def make_env() -> gym.Env[Any, Any]:
         return EpisodeLog(gym.make(GYM_IDS[task], view=view, history_length=length), tally)
 
     env = DummyVecEnv([make_env] * options.envs)
-    if options.obs_norm:
-        return VecNormalize(env, norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP)
+    if options.obs_norm or options.reward_norm:
+        return VecNormalize(env, norm_obs=options.obs_norm, norm_reward=options.reward_norm, clip_obs=OBS_CLIP,
+                            gamma=REWARD_GAMMA)
     return env
 
 
 def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Options) -> dict[str, Any] | None:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    method = method_name(algo, view, options.obs_norm)
+    method = method_name(algo, view, options.obs_norm, options.reward_norm)
     run_dir = options.out / task / method / f"seed-{seed}"
     if (run_dir / "summary.json").exists():
         return None
@@ -216,10 +225,12 @@ def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Opt
     summary = {"task": task, "algo": algo, "obs": view, "seed": seed, "steps": steps, "peer": "sb3",
                "library": f"{library} {version(library)}", "history_length": length, "envs": options.envs,
                "torch_threads": torch.get_num_threads(), "obs_norm": options.obs_norm,
+               "reward_norm": options.reward_norm,
                "wall_s": time.monotonic() - started, **tally.record()}
     (run_dir / "config.json").write_text(json.dumps({"task": task, "algo": algo, "view": view, "seed": seed,
                                                      "steps": steps, "quick": options.quick, "envs": options.envs,
                                                      "obs_norm": options.obs_norm,
+                                                     "reward_norm": options.reward_norm,
                                                      "gym_id": GYM_IDS[task]}))
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
     env.close()
@@ -246,6 +257,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--obs-norm", action="store_true",
                         help="standardise the input with running statistics (VecNormalize, clip 5), as our COPOS "
                              "and TRPO do; runs go to sb3-ALGO-VIEW-obsnorm")
+    parser.add_argument("--reward-norm", action="store_true",
+                        help="divide rewards by a running standard deviation of the discounted return "
+                             "(VecNormalize), as baselines' PPO did on MuJoCo; runs go to ...-rewnorm")
     args = parser.parse_args(argv)
     if args.torch_threads < 1:
         parser.error("--torch-threads must be at least 1")
@@ -268,7 +282,7 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"unknown view {view!r}; partial or full")
     torch.set_num_threads(args.torch_threads)
     options = Options(out=args.out, history=args.history_length, quick=args.quick, log_every=args.log_every,
-                      envs=args.envs, obs_norm=args.obs_norm)
+                      envs=args.envs, obs_norm=args.obs_norm, reward_norm=args.reward_norm)
     for task in tasks:
         discrete = isinstance(gym.make(GYM_IDS[task]).action_space, gym.spaces.Discrete)
         for algo in algos:
@@ -280,7 +294,8 @@ def main(argv: list[str] | None = None) -> None:
                 for seed in range(args.seeds):
                     summary = run_one(task, algo, view, seed, steps, options)
                     status = "done already" if summary is None else f"return_last40={summary['return_last40']}"
-                    print(f"{task} {method_name(algo, view, args.obs_norm)} seed-{seed}: {status}", flush=True)
+                    print(f"{task} {method_name(algo, view, args.obs_norm, args.reward_norm)} seed-{seed}: {status}",
+                          flush=True)
 
 if __name__ == "__main__":
     main()

@@ -148,3 +148,42 @@ def test_obs_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
     (row,) = rows(load_experiment(tmp_path))
     assert (row.group.algo, row.group.obs, row.group.override, row.group.peer) == ("ppo", "partial", "obsnorm", "sb3")
     assert "obsnorm" in row.label
+
+
+@needs_sb3
+def test_reward_norm_scales_what_the_learner_sees_and_leaves_the_counted_returns_raw() -> None:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    peers = _peers()
+    tally = peers.EpisodeTally(discount=None)
+    options = peers.Options(out=Path("unused"), history=4, quick=True, log_every=64, envs=2, reward_norm=True)
+    env = peers.make_vec_env("hopper", "partial", 4, options, tally)
+    assert isinstance(env, VecNormalize)
+    assert (env.norm_obs, env.norm_reward, env.gamma) == (False, True, 0.99)
+    env.seed(5)
+    env.reset()
+    rng = np.random.default_rng(1)
+    raw_sum = 0.0
+    for _ in range(100):
+        obs, reward, _, _ = env.step(rng.uniform(-1, 1, (2, 3)).astype(np.float32))
+        raw = env.get_original_reward()
+        expected = np.clip(raw / np.sqrt(env.ret_rms.var + env.epsilon), -env.clip_reward, env.clip_reward)
+        np.testing.assert_allclose(reward, expected, rtol=1e-5)
+        np.testing.assert_array_equal(obs, env.get_original_obs())  # the input is left as it is
+        raw_sum += float(raw.sum())
+    assert not np.allclose(reward, env.get_original_reward())
+    still_open = sum(log._total for log in env.venv.envs)
+    assert sum(tally.returns) == pytest.approx(raw_sum - still_open, rel=1e-6)
+    env.close()
+
+
+@needs_sb3
+def test_reward_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
+    _peers().main(["--out", str(tmp_path), "--tasks", "rocksample-4-4", "--algos", "ppo", "--steps", "128",
+                   "--quick", "--log-every", "64", "--obs-norm", "--reward-norm"])
+    run = tmp_path / "rocksample-4-4/sb3-ppo-partial-obsnorm-rewnorm/seed-0"
+    summary = json.loads((run / "summary.json").read_text())
+    assert (summary["obs_norm"], summary["reward_norm"], summary["global_samples"]) == (True, True, 128)
+    assert json.loads((run / "config.json").read_text())["reward_norm"] is True
+    (row,) = rows(load_experiment(tmp_path))
+    assert (row.group.algo, row.group.obs, row.group.override) == ("ppo", "partial", "obsnorm-rewnorm")
