@@ -6,6 +6,7 @@ import importlib.util
 import json
 import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -110,21 +111,38 @@ def test_peers_write_the_experiment_layout_and_report_reads_them(tmp_path: Path)
     assert table[("rocksample-4-4", "sb3-ppo-lstm-partial")].label == "SB3 PPO-LSTM"
 
 
-@needs_sb3
-def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() -> None:
+def _normalised_hopper(**flags: bool) -> tuple[Any, Any]:
+    """A 2-environment Hopper vector behind VecNormalize with the given Options flags, and its tally."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     peers = _peers()
     tally = peers.EpisodeTally(discount=None)
-    options = peers.Options(out=Path("unused"), history=4, quick=True, log_every=64, envs=2, obs_norm=True)
+    options = peers.Options(out=Path("unused"), history=4, quick=True, log_every=64, envs=2, **flags)
     env = peers.make_vec_env("hopper", "partial", 4, options, tally)
     assert isinstance(env, VecNormalize)
-    env.seed(3)
+    return env, tally
+
+
+def _random_steps(env: Any, seed: int, steps: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Uniform random Hopper actions on a 2-environment vector: (observation, reward) as the learner sees them."""
+    env.seed(seed)
     env.reset()
-    rng = np.random.default_rng(0)
-    rewards = 0.0
-    for _ in range(150):
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
         obs, reward, _, _ = env.step(rng.uniform(-1, 1, (2, 3)).astype(np.float32))
+        yield obs, reward
+
+
+def _counted_returns_are_raw(env: Any, tally: Any, raw_rewards: float) -> None:
+    still_open = sum(log._total for log in env.venv.envs)  # the episodes each environment has not finished
+    assert sum(tally.returns) == pytest.approx(raw_rewards - still_open, rel=1e-6)
+
+
+@needs_sb3
+def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() -> None:
+    env, tally = _normalised_hopper(obs_norm=True)
+    rewards = 0.0
+    for obs, reward in _random_steps(env, seed=3, steps=150):
         raw = env.get_original_obs()
         expected = np.clip((raw - env.obs_rms.mean) / np.sqrt(env.obs_rms.var + env.epsilon), -5, 5)
         np.testing.assert_allclose(obs, expected, rtol=1e-5, atol=1e-5)
@@ -134,8 +152,7 @@ def test_obs_norm_standardises_the_input_and_leaves_the_counted_rewards_raw() ->
     assert np.abs(obs).max() <= 5.0
     assert tally.samples == 300
     assert tally.episodes > 0  # random actions topple the hopper within 150 steps
-    still_open = sum(log._total for log in env.venv.envs)  # the episodes each environment has not finished
-    assert sum(tally.returns) == pytest.approx(rewards - still_open, rel=1e-6)
+    _counted_returns_are_raw(env, tally, rewards)
     env.close()
 
 
@@ -152,28 +169,18 @@ def test_obs_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
 
 @needs_sb3
 def test_reward_norm_scales_what_the_learner_sees_and_leaves_the_counted_returns_raw() -> None:
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    peers = _peers()
-    tally = peers.EpisodeTally(discount=None)
-    options = peers.Options(out=Path("unused"), history=4, quick=True, log_every=64, envs=2, reward_norm=True)
-    env = peers.make_vec_env("hopper", "partial", 4, options, tally)
-    assert isinstance(env, VecNormalize)
+    env, tally = _normalised_hopper(reward_norm=True)
     assert (env.norm_obs, env.norm_reward, env.gamma) == (False, True, 0.99)
-    env.seed(5)
-    env.reset()
-    rng = np.random.default_rng(1)
     raw_sum = 0.0
-    for _ in range(100):
-        obs, reward, _, _ = env.step(rng.uniform(-1, 1, (2, 3)).astype(np.float32))
+    for obs, reward in _random_steps(env, seed=5, steps=100):
         raw = env.get_original_reward()
         expected = np.clip(raw / np.sqrt(env.ret_rms.var + env.epsilon), -env.clip_reward, env.clip_reward)
         np.testing.assert_allclose(reward, expected, rtol=1e-5)
         np.testing.assert_array_equal(obs, env.get_original_obs())  # the input is left as it is
         raw_sum += float(raw.sum())
     assert not np.allclose(reward, env.get_original_reward())
-    still_open = sum(log._total for log in env.venv.envs)
-    assert sum(tally.returns) == pytest.approx(raw_sum - still_open, rel=1e-6)
+    assert tally.episodes > 0
+    _counted_returns_are_raw(env, tally, raw_sum)
     env.close()
 
 
