@@ -5,8 +5,9 @@ SB3's PPO adds the policy loss and vf_coef x the value loss and clips the gradie
 gradient dominates that norm, and the clip shrinks the policy's share of the step with it. This
 trains a peer exactly as `peers_sb3.py` does for `--steps`, then, on the last rollout, measures
 per minibatch of 64: the policy loss's gradient norm, the value loss's, the norm of their sum,
-the clip's scale min(1, max_grad_norm / that norm) and the policy gradient's norm after it.
-Medians over the minibatches, one JSON line per setting:
+the clip's scale min(1, max_grad_norm / that norm) and the policy gradient's norm after it, also
+as a root mean square per policy parameter beside Adam's eps (1e-5 in SB3): Adam's step shrinks in
+proportion once gradients fall below eps. Medians over the minibatches, one JSON line per setting:
 
     python benchmarks/peer_ppo_gradients.py --task inverted-double-pendulum --steps 16384,98304
 """
@@ -33,6 +34,9 @@ class GradientShare:
     total_grad_norm: float
     clip_scale: float
     policy_step_norm: float
+    policy_step_rms: float  # per policy parameter: compare with the optimizer's eps
+    policy_params: int
+    adam_eps: float
 
 
 def _norm(grads: tuple[torch.Tensor | None, ...]) -> float:
@@ -44,6 +48,7 @@ def gradient_share(model: Any, minibatch: int = 64) -> GradientShare:
     entropy term left out), and what SB3's clip to `model.max_grad_norm` leaves of the policy's."""
     params = list(model.policy.parameters())
     rows = []
+    policy_params = 0
     for batch in model.rollout_buffer.get(minibatch):
         values, log_prob, _ = model.policy.evaluate_actions(batch.observations, batch.actions)
         advantages = (batch.advantages - batch.advantages.mean()) / (batch.advantages.std() + 1e-8)
@@ -51,13 +56,16 @@ def gradient_share(model: Any, minibatch: int = 64) -> GradientShare:
         clip = model.clip_range(model._current_progress_remaining)
         policy_loss = -torch.min(advantages * ratio, advantages * torch.clamp(ratio, 1 - clip, 1 + clip)).mean()
         value_loss = model.vf_coef * torch.nn.functional.mse_loss(batch.returns, values.flatten())
-        policy = _norm(torch.autograd.grad(policy_loss, params, allow_unused=True, retain_graph=True))
+        policy_grads = torch.autograd.grad(policy_loss, params, allow_unused=True, retain_graph=True)
+        policy_params = sum(g.numel() for g in policy_grads if g is not None and bool(g.any()))
+        policy = _norm(policy_grads)
         value = _norm(torch.autograd.grad(value_loss, params, allow_unused=True, retain_graph=True))
         total = _norm(torch.autograd.grad(policy_loss + value_loss, params, allow_unused=True))
         scale = min(1.0, model.max_grad_norm / total) if total > 0 else 1.0
         rows.append((policy, value, total, scale, policy * scale))
-    medians = np.median(np.array(rows), axis=0)
-    return GradientShare(*(float(m) for m in medians))
+    medians = [float(m) for m in np.median(np.array(rows), axis=0)]
+    return GradientShare(*medians, policy_step_rms=medians[-1] / max(policy_params, 1) ** 0.5,
+                         policy_params=policy_params, adam_eps=float(model.policy.optimizer.defaults["eps"]))
 
 
 def measure(task: str, steps: int, reward_norm: bool, seed: int, envs: int, quick: bool) -> dict[str, Any]:

@@ -44,6 +44,8 @@ def test_one_minibatch_obeys_the_triangle_inequality_and_the_clip(reward_norm: b
     assert share.total_grad_norm <= share.policy_grad_norm + share.value_grad_norm + 1e-6
     assert share.clip_scale == pytest.approx(min(1.0, 0.5 / share.total_grad_norm))
     assert share.policy_step_norm == pytest.approx(share.policy_grad_norm * share.clip_scale)
+    assert share.policy_step_rms == pytest.approx(share.policy_step_norm / share.policy_params**0.5)
+    assert share.adam_eps == 1e-5  # SB3's ActorCriticPolicy default
 
 
 def test_without_a_value_loss_the_total_is_the_policy_gradient() -> None:
@@ -53,6 +55,10 @@ def test_without_a_value_loss_the_total_is_the_policy_gradient() -> None:
     assert share.value_grad_norm == 0.0
     assert share.total_grad_norm == pytest.approx(share.policy_grad_norm)
     assert share.policy_grad_norm > 0
+    # the policy loss reaches no value-function parameter
+    value_params = sum(p.numel() for name, p in model.policy.named_parameters() if "value" in name)
+    total_params = sum(p.numel() for p in model.policy.parameters())
+    assert 0 < share.policy_params <= total_params - value_params
 
 
 def test_the_script_prints_one_line_per_setting(capsys: pytest.CaptureFixture[str]) -> None:
