@@ -12,13 +12,16 @@ peer rows:
     python benchmarks/peers_sb3.py --out /tmp/peers --tasks rocksample-4-4 --algos ppo --seeds 1 --steps 512 --quick
     python benchmarks/peers_sb3.py --out runs/experiments/lunarlander-band --tasks lunarlander-pomdp --envs 8
     python benchmarks/peers_sb3.py --out runs/experiments/mujoco-copos-exact --tasks hopper --algos ppo-lstm --obs-norm
+    python benchmarks/peers_sb3.py --out runs/ll --tasks lunarlander-pomdp --algos ppo --first-seed 3 --seeds 5
 
 `--obs-norm` standardises the peer's input with running statistics (SB3's VecNormalize, observations
 only, clipped to +-5), as our COPOS and TRPO do (the lab's baselines obfilter) and as baselines'
 PPO did on MuJoCo; its runs go to `sb3-ALGO-VIEW-obsnorm`, a row of their own. `--reward-norm` also
 divides the rewards the learner sees by a running standard deviation of their discounted sum
 (VecNormalize's reward scaling, gamma 0.99), as baselines' PPO did on MuJoCo too; `-rewnorm` is added
-to the row's name. Returns are always the environment's own rewards.
+to the row's name. Returns are always the environment's own rewards. `--no-grad-clip` lifts SB3's clip of
+PPO's gradient norm (0.5 over the policy and value losses together; `-noclip` in the row's name), to
+test whether the clip starves the policy of gradient when the value loss is large.
 
 `--envs N` steps N environments together in this one process (SB3's DummyVecEnv), as one of our
 actors steps several boards or landers: each update still sees the paper's number of samples (PPO
@@ -111,20 +114,22 @@ def rollout_steps(algo: str, task: str, quick: bool) -> int | None:
     return (2000 if task in MUJOCO else 5000) if algo == "trpo" else 2048  # TRPO batch, as our COPOS/TRPO
 
 
-def make_model(algo: str, task: str, env: Any, seed: int, quick: bool) -> Any:
+def make_model(algo: str, task: str, env: Any, seed: int, quick: bool, grad_clip: bool = True) -> Any:
     """The peer with the paper's settings on `env`, an SB3 VecEnv.
 
     Each update sees the same number of samples whatever the number of environments; quick: tiny
-    rollouts and networks, so a few hundred steps make updates.
+    rollouts and networks, so a few hundred steps make updates. grad_clip False: PPO and RecurrentPPO
+    step on the whole gradient (SB3's max_grad_norm is 0.5 otherwise).
     """
     from stable_baselines3 import PPO, SAC
 
     envs = env.num_envs
     n_steps = (rollout_steps(algo, task, quick) or envs) // envs  # per environment; SAC does not use it
+    clip: dict[str, Any] = {} if grad_clip else {"max_grad_norm": float("inf")}
     if algo == "ppo":
         # SB3's defaults are the paper's: 2x64 tanh, 2048 steps, minibatch 64 (32 per batch), 10 epochs
         kwargs: dict[str, Any] = {"n_steps": n_steps, "batch_size": 64, "n_epochs": 10, "gae_lambda": 0.95,
-                                  "learning_rate": 3e-4, "clip_range": 0.2}
+                                  "learning_rate": 3e-4, "clip_range": 0.2, **clip}
         if quick:
             kwargs.update(batch_size=16, n_epochs=1)
         return PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
@@ -147,7 +152,7 @@ def make_model(algo: str, task: str, env: Any, seed: int, quick: bool) -> Any:
         return TRPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
     # RecurrentPPO: LSTM 32 for the policy and one for the critic, linear heads, 2048 steps, 1 minibatch
     kwargs = {"n_steps": n_steps, "batch_size": n_steps * envs, "n_epochs": 10, "gae_lambda": 0.95,
-              "learning_rate": 3e-4,
+              "learning_rate": 3e-4, **clip,
               "policy_kwargs": {"lstm_hidden_size": 32, "net_arch": [], "enable_critic_lstm": True}}
     if quick:
         kwargs.update(n_epochs=1)
@@ -165,6 +170,7 @@ class Options:
     envs: int
     obs_norm: bool = False
     reward_norm: bool = False
+    grad_clip: bool = True
 
 
 OBS_CLIP = 5.0  # as our networks' clip((x - mean) / std, -5, 5)
@@ -173,10 +179,11 @@ OBS_CLIP = 5.0  # as our networks' clip((x - mean) / std, -5, 5)
 REWARD_GAMMA = 0.99  # SB3's default discount for PPO and TRPO, so the scaled return is the one they estimate
 
 
-def method_name(algo: str, view: str, obs_norm: bool, reward_norm: bool = False) -> str:
-    """The run's method directory: sb3-ALGO-VIEW, with -obsnorm and -rewnorm (an override row) for
-    standardised input and scaled rewards."""
-    return f"sb3-{algo}-{view}" + ("-obsnorm" if obs_norm else "") + ("-rewnorm" if reward_norm else "")
+def method_name(algo: str, view: str, obs_norm: bool, reward_norm: bool = False, grad_clip: bool = True) -> str:
+    """The run's method directory: sb3-ALGO-VIEW, with -obsnorm, -rewnorm and -noclip (an override row) for
+    standardised input, scaled rewards and an unclipped gradient."""
+    return (f"sb3-{algo}-{view}" + ("-obsnorm" if obs_norm else "") + ("-rewnorm" if reward_norm else "")
+            + ("" if grad_clip else "-noclip"))
 
 
 def make_vec_env(task: str, view: str, length: int, options: Options, tally: EpisodeTally) -> Any:
@@ -198,7 +205,7 @@ def make_vec_env(task: str, view: str, length: int, options: Options, tally: Epi
 def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Options) -> dict[str, Any] | None:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    method = method_name(algo, view, options.obs_norm, options.reward_norm)
+    method = method_name(algo, view, options.obs_norm, options.reward_norm, options.grad_clip)
     run_dir = options.out / task / method / f"seed-{seed}"
     if (run_dir / "summary.json").exists():
         return None
@@ -206,7 +213,7 @@ def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Opt
     tally = EpisodeTally(make_task(task).discount)
     length = 1 if algo == "ppo-lstm" else options.history
     env = make_vec_env(task, view, length, options, tally)
-    model = make_model(algo, task, env, seed, options.quick)
+    model = make_model(algo, task, env, seed, options.quick, options.grad_clip)
     metrics = (run_dir / "metrics.jsonl").open("w")
     logged = [0]  # metrics lines written so far
 
@@ -225,12 +232,13 @@ def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Opt
     summary = {"task": task, "algo": algo, "obs": view, "seed": seed, "steps": steps, "peer": "sb3",
                "library": f"{library} {version(library)}", "history_length": length, "envs": options.envs,
                "torch_threads": torch.get_num_threads(), "obs_norm": options.obs_norm,
-               "reward_norm": options.reward_norm,
+               "reward_norm": options.reward_norm, "grad_clip": options.grad_clip,
                "wall_s": time.monotonic() - started, **tally.record()}
     (run_dir / "config.json").write_text(json.dumps({"task": task, "algo": algo, "view": view, "seed": seed,
                                                      "steps": steps, "quick": options.quick, "envs": options.envs,
                                                      "obs_norm": options.obs_norm,
                                                      "reward_norm": options.reward_norm,
+                                                     "grad_clip": options.grad_clip,
                                                      "gym_id": GYM_IDS[task]}))
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
     env.close()
@@ -243,7 +251,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tasks", default="hopper", help="comma-separated task ids")
     parser.add_argument("--algos", default="ppo,sac,trpo,ppo-lstm", help=f"comma-separated, of {ALGOS}")
     parser.add_argument("--views", default="partial", help="comma-separated: partial, full")
-    parser.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds FIRST..N-1")
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="the first seed (0), so two processes can share one grid's seeds")
     parser.add_argument("--steps", type=int, default=None, help="budget per run (default: the paper's for the task)")
     parser.add_argument("--history-length", type=int, default=4)
     parser.add_argument("--log-every", type=int, default=1000, help="samples between metrics lines")
@@ -260,11 +270,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--reward-norm", action="store_true",
                         help="divide rewards by a running standard deviation of the discounted return "
                              "(VecNormalize), as baselines' PPO did on MuJoCo; runs go to ...-rewnorm")
+    parser.add_argument("--no-grad-clip", action="store_true",
+                        help="PPO and PPO-LSTM: no clip of the gradient norm (SB3's is 0.5); runs go to ...-noclip")
     args = parser.parse_args(argv)
     if args.torch_threads < 1:
         parser.error("--torch-threads must be at least 1")
     if args.envs < 1:
         parser.error("--envs must be at least 1")
+    if not 0 <= args.first_seed < args.seeds:
+        parser.error(f"--first-seed {args.first_seed} must lie in 0..{args.seeds - 1} (--seeds {args.seeds})")
     tasks, algos, views = args.tasks.split(","), args.algos.split(","), args.views.split(",")
     for task in tasks:
         if task not in GYM_IDS:
@@ -272,6 +286,8 @@ def main(argv: list[str] | None = None) -> None:
     for algo in algos:
         if algo not in ALGOS:
             parser.error(f"unknown algo {algo!r}; one of {ALGOS}")
+        if args.no_grad_clip and algo not in ("ppo", "ppo-lstm"):
+            parser.error(f"--no-grad-clip: {algo} does not clip its gradient norm; only ppo and ppo-lstm do")
         for task in tasks:
             batch = rollout_steps(algo, task, args.quick)
             if batch is not None and batch % args.envs:
@@ -282,7 +298,8 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"unknown view {view!r}; partial or full")
     torch.set_num_threads(args.torch_threads)
     options = Options(out=args.out, history=args.history_length, quick=args.quick, log_every=args.log_every,
-                      envs=args.envs, obs_norm=args.obs_norm, reward_norm=args.reward_norm)
+                      envs=args.envs, obs_norm=args.obs_norm, reward_norm=args.reward_norm,
+                      grad_clip=not args.no_grad_clip)
     for task in tasks:
         discrete = isinstance(gym.make(GYM_IDS[task]).action_space, gym.spaces.Discrete)
         for algo in algos:
@@ -291,11 +308,11 @@ def main(argv: list[str] | None = None) -> None:
                 continue
             for view in views:
                 steps = args.steps or paper_steps(task, view) or 1_000_000
-                for seed in range(args.seeds):
+                for seed in range(args.first_seed, args.seeds):
                     summary = run_one(task, algo, view, seed, steps, options)
                     status = "done already" if summary is None else f"return_last40={summary['return_last40']}"
-                    print(f"{task} {method_name(algo, view, args.obs_norm, args.reward_norm)} seed-{seed}: {status}",
-                          flush=True)
+                    print(f"{task} {method_name(algo, view, args.obs_norm, args.reward_norm, options.grad_clip)} "
+                          f"seed-{seed}: {status}", flush=True)
 
 if __name__ == "__main__":
     main()

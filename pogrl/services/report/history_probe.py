@@ -48,7 +48,7 @@ class HistoryProbe:
 
     def as_dict(self) -> dict[str, Any]:
         """Plain JSON: an R^2 that is undefined (a constant entry) is None."""
-        data = asdict(self) | {"mean_r2": {c: self.mean_r2(c) for c in columns()}}
+        data: dict[str, Any] = asdict(self) | {"mean_r2": {c: self.mean_r2(c) for c in columns()}}
         for scores in [entry["r2"] for entry in data["entries"]] + [data["mean_r2"]]:
             scores.update({c: None for c, value in scores.items() if math.isnan(value)})
         return data

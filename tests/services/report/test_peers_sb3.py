@@ -73,6 +73,9 @@ def test_environments_of_one_vector_share_one_tally() -> None:
     (["--envs", "3", "--algos", "ppo"], "2048 samples per update"),
     (["--envs", "3", "--algos", "trpo"], "2000 samples per update"),
     (["--algos", "ppo,dqn"], "unknown algo 'dqn'"),
+    (["--seeds", "2", "--first-seed", "2"], "--first-seed 2 must lie in 0..1"),
+    (["--first-seed", "-1"], "--first-seed -1 must lie in 0..0"),
+    (["--algos", "ppo,trpo", "--no-grad-clip"], "trpo does not clip its gradient norm"),
     (["--tasks", "hopper,pong"], "unknown task 'pong'"),
     (["--views", "guided"], "unknown view 'guided'"),
 ])
@@ -194,3 +197,22 @@ def test_reward_norm_runs_get_a_row_of_their_own(tmp_path: Path) -> None:
     assert json.loads((run / "config.json").read_text())["reward_norm"] is True
     (row,) = rows(load_experiment(tmp_path))
     assert (row.group.algo, row.group.obs, row.group.override) == ("ppo", "partial", "obsnorm-rewnorm")
+
+
+@needs_sb3
+def test_no_grad_clip_lifts_ppos_clip_and_first_seed_skips_the_seeds_before_it(tmp_path: Path) -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    peers = _peers()
+    env = DummyVecEnv([lambda: gym.make("CartPole-v1")])
+    assert peers.make_model("ppo", "hopper", env, 0, quick=True).max_grad_norm == 0.5  # SB3's clip
+    assert peers.make_model("ppo", "hopper", env, 0, quick=True, grad_clip=False).max_grad_norm == float("inf")
+    assert peers.make_model("ppo-lstm", "hopper", env, 0, quick=True, grad_clip=False).max_grad_norm == float("inf")
+    peers.main(["--out", str(tmp_path), "--tasks", "rocksample-4-4", "--algos", "ppo", "--steps", "128", "--quick",
+                "--log-every", "64", "--obs-norm", "--no-grad-clip", "--first-seed", "1", "--seeds", "2"])
+    method = tmp_path / "rocksample-4-4/sb3-ppo-partial-obsnorm-noclip"
+    assert sorted(p.name for p in method.iterdir()) == ["seed-1"]
+    summary = json.loads((method / "seed-1/summary.json").read_text())
+    assert (summary["seed"], summary["grad_clip"], summary["global_samples"]) == (1, False, 128)
+    (row,) = rows(load_experiment(tmp_path))
+    assert (row.group.algo, row.group.override, row.stat.n) == ("ppo", "obsnorm-noclip", 1)
