@@ -4,9 +4,9 @@ with the value fit in torch, on batches the size and shape of RockSample(4,4) an
 Per task: a COPOS agent with the paper's settings (2x32 tanh, 5 value epochs of 64-sample Adam
 minibatches at 1e-3, input standardisation) gets the same synthetic batch (histories with the
 task's layout, its own sampled actions, random advantages and returns) on both sides; each side
-starts from the same agent state. Both are timed by process CPU time, one thread, rounds
-alternating, best round counts. Last line: the worst task's ratio of whole-update time, torch value
-fit over numpy value fit (how much faster the update is).
+starts from the same agent state; the two differ only in `COPOSConfig.value_fit`. Both are timed
+by process CPU time, one thread, rounds alternating, best round counts. Last line: the worst task's
+ratio of whole-update time, torch value fit over numpy value fit (how much faster the update is).
 
     python benchmarks/bench_copos_update.py [--rounds 5] [--write-docs]
 """
@@ -43,11 +43,21 @@ def batch_for(agent: COPOS, layout: HistoryLayout, n: int, seed: int) -> Rollout
                         torch.zeros(n), torch.zeros(n, dtype=torch.bool))
 
 
-def timed_update(agent: COPOS, batch: RolloutBatch, use_numpy: bool) -> tuple[float, float]:
+def agents(layout: HistoryLayout, n: int) -> dict[bool, COPOS]:
+    """The same COPOS agent (same initial weights) with the value fit in numpy (True) and in torch (False)."""
+    built = {}
+    for use_numpy in (False, True):
+        torch.manual_seed(0)
+        built[use_numpy] = COPOS(layout, COPOSConfig(batch_steps=n, total_steps=1_000_000,
+                                                     value_fit="numpy" if use_numpy else "torch"))
+    return built
+
+
+def timed_update(agent: COPOS, batch: RolloutBatch) -> tuple[float, float]:
     """(update CPU seconds, value-fit CPU seconds) of one update of a copy of `agent`, and of the
     value fit alone on another copy."""
     update_copy, fit_copy = copy.deepcopy(agent), copy.deepcopy(agent)
-    update_copy.numpy_value_fit = use_numpy
+    use_numpy = agent.config.value_fit == "numpy"
     started = time.process_time()
     update_copy.update(batch, torch.Generator().manual_seed(0))
     update_s = time.process_time() - started
@@ -67,12 +77,12 @@ def main() -> None:
     results = []
     for task, (obs_dim, action_dim, discrete, n) in TASKS.items():
         layout = HistoryLayout(obs_dim=obs_dim, action_dim=action_dim, discrete=discrete, length=4)
-        agent = COPOS(layout, COPOSConfig(batch_steps=n, total_steps=1_000_000))
-        batch = batch_for(agent, layout, n, seed=1)
+        both = agents(layout, n)
+        batch = batch_for(both[True], layout, n, seed=1)
         best = {True: (float("inf"), 0.0), False: (float("inf"), 0.0)}
         for _ in range(args.rounds):
             for use_numpy in (False, True):
-                update_s, value_s = timed_update(agent, batch, use_numpy)
+                update_s, value_s = timed_update(both[use_numpy], batch)
                 if update_s < best[use_numpy][0]:
                     best[use_numpy] = (update_s, value_s)
         (torch_update, torch_value), (numpy_update, numpy_value) = best[False], best[True]

@@ -12,8 +12,7 @@ base:
   mixing_interval_s: 0.1
   copos: {batch_steps: 500, vf_iters: 1}
   trpo: {batch_steps: 500, vf_iters: 1}
-  sac: {hidden: [64, 64], batch_size: 64, learning_starts: 500}
-  sac_iteration_updates: 250
+  sac: {hidden: [64, 64], batch_size: 64, learning_starts: 500, iteration_updates: 250}
 axes:
   tasks: [rocksample-4-4, hopper]
   algos: [copos, trpo, sac]

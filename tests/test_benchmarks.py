@@ -12,8 +12,10 @@ import pytest
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 TINY: dict[str, list[str]] = {
+    "bench_acting.py": ["--envs", "2", "--calls", "20", "--rounds", "1"],
     "bench_actor_overhead.py": ["--tasks", "cartpole", "--envs", "2", "--steps", "50", "--rounds", "1"],
     "bench_bus.py": ["--tasks", "rocksample-4-4", "--actors", "1", "--chunks", "50", "--broadcasts", "3"],
+    "bench_chunk_build.py": ["--calls", "20", "--rounds", "1"],
     "bench_cli_startup.py": ["--repeat", "1"],
     "bench_copos_update.py": ["--rounds", "1"],
     "bench_mujoco_wrappers.py": ["--steps", "100", "--rounds", "1"],

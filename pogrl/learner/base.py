@@ -8,12 +8,13 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import torch
 
+from pogrl.learner.replay import ReplayBuffer
 from pogrl.learner.rollout import RolloutBatch
 from pogrl.learner.views import CriticView, View
 from pogrl.policy.history import HistoryLayout
 from pogrl.policy.networks import PolicyNet
 from pogrl.policy.recurrent_networks import RecurrentPolicyNet
-from pogrl.proto import TrajectoryChunk
+from pogrl.proto import PolicySpec, TrajectoryChunk
 
 
 class OnPolicyAlgorithm(Protocol):
@@ -64,6 +65,51 @@ class SequenceAlgorithm(Protocol):
         ...
 
     def update(self, batch: Any, generator: torch.Generator) -> dict[str, float]: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
+
+
+class OffPolicySettings(Protocol):
+    """What the off-policy loop reads of an off-policy algorithm's config section."""
+
+    @property
+    def batch_size(self) -> int: ...  # transitions per update; no update before the replay holds this many
+
+    @property
+    def buffer_size(self) -> int: ...  # replay row slots
+
+    @property
+    def updates_per_step(self) -> float: ...
+
+    @property
+    def learning_starts(self) -> int: ...
+
+    @property
+    def iteration_updates(self) -> int: ...  # updates per policy version (weights broadcast, metrics record)
+
+    @property
+    def max_ahead_steps(self) -> int: ...  # pacing: the data's most env steps ahead of the updates
+
+
+class OffPolicyAgent(Protocol):
+    """An algorithm that learns from a rolling replay of both views (`OffPolicyLearner` runs it)."""
+
+    config: OffPolicySettings
+    policy: torch.nn.Module  # the acting policy; its state_dict is what actors receive
+    spec: PolicySpec
+    num_updates: int
+
+    def updates_due(self, env_steps: int) -> int:
+        """Updates owed at `env_steps` accepted samples beyond those run so far (0 before learning starts)."""
+        ...
+
+    def sample(self, buffer: ReplayBuffer, rng: np.random.Generator, p_partial: float) -> Any:
+        """A batch from the replay, each sample's view drawn with the share `p_partial` of partial views."""
+        ...
+
+    def update(self, batch: Any) -> dict[str, float]: ...
 
     def state_dict(self) -> dict[str, Any]: ...
 

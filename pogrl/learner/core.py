@@ -5,7 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections import Counter
 from dataclasses import astuple, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -26,6 +26,9 @@ from pogrl.proto import (
     SampleReport,
     TrajectoryChunk,
 )
+
+if TYPE_CHECKING:
+    from pogrl.learner.replay import ReplayBuffer
 
 DROP_REASONS = ("policy_lag", "not_accepting")  # the learner's own drops, always in the metrics record
 
@@ -74,6 +77,14 @@ class LearnerCore(ABC):
     @abstractmethod
     def done(self) -> bool:
         """The budget is spent and every update it calls for has run."""
+
+    replay: ReplayBuffer | None = None  # off-policy: the rolling replay, checkpointed beside the state
+    pauses_to_update: bool = False  # on-policy: actors stop while a batch trains (report before the work)
+
+    @property
+    def unsaved_samples(self) -> int:
+        """Accepted samples a checkpoint now would not hold (an on-policy batch in progress)."""
+        return 0
 
     @property
     def pacing_limit(self) -> int | None:

@@ -1,4 +1,4 @@
-"""The off-policy learner core: every admitted chunk goes into the replay; SAC updates keep pace."""
+"""The off-policy learner core: every admitted chunk goes into the replay; the agent's updates keep pace."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from torch import nn
 
 from pogrl.core import Schedule
 from pogrl.learner.actor_ledger import ActorLedger
+from pogrl.learner.base import OffPolicyAgent
 from pogrl.learner.core import LearnerCore
 from pogrl.learner.replay import ReplayBuffer
-from pogrl.learner.sac import SAC
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec, SampleReport, TrajectoryChunk
 
@@ -20,7 +20,8 @@ UPDATES_PER_WORK = 4  # gradient steps per call of `work`: the service drains it
 
 
 class OffPolicyLearner(LearnerCore):
-    """SAC on a rolling replay; a policy version (and a metrics record) every `iteration_updates` updates.
+    """An off-policy agent (SAC) on a rolling replay; a policy version (and a metrics record) every
+    `iteration_updates` updates.
 
     Pacing: `accepting` turns false while the actors are more than `max_ahead_steps` environment
     steps ahead of the updates they call for, so adding actors never changes the update-to-data ratio.
@@ -33,7 +34,7 @@ class OffPolicyLearner(LearnerCore):
         run_id: str,
         learner_id: str,
         layout: HistoryLayout,
-        algorithm: SAC,
+        algorithm: OffPolicyAgent,
         target_samples: int,
         seed: int,
         discount: float | None = None,
@@ -43,7 +44,7 @@ class OffPolicyLearner(LearnerCore):
     ) -> None:
         super().__init__(run_id, learner_id, layout, target_samples, seed, discount, max_policy_lag)
         self.algorithm = algorithm
-        self.replay = ReplayBuffer(layout, algorithm.config.buffer_size)
+        self.replay: ReplayBuffer = ReplayBuffer(layout, algorithm.config.buffer_size)
         self.iteration_updates = iteration_updates
         self.max_ahead_steps = max_ahead_steps
         self._iteration_started = time.perf_counter()

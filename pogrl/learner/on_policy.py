@@ -56,6 +56,12 @@ class OnPolicyLearner(LearnerCore):
     def done(self) -> bool:
         return self.counters.accepted_samples >= self.target_samples and not self._batch
 
+    pauses_to_update = True
+
+    @property
+    def unsaved_samples(self) -> int:
+        return self.batch_samples
+
     @property
     def batch_samples(self) -> int:
         return self._batch_samples

@@ -15,6 +15,7 @@ from pogrl.proto.messages import (
     PolicySpec,
     PolicyWeights,
     SampleReport,
+    ScheduleSpec,
     Stats,
     TrajectoryChunk,
 )
@@ -38,6 +39,7 @@ __all__ = [
     "ProtocolError",
     "RejectReason",
     "SampleReport",
+    "ScheduleSpec",
     "Stats",
     "TrajectoryChunk",
     "encode",

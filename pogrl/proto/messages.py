@@ -6,6 +6,7 @@ it; removing or retyping a field, or changing a meaning, bumps PROTOCOL_MAJOR.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Annotated, Literal
 
@@ -134,11 +135,54 @@ class ActorCredit(msgspec.Struct, frozen=True):
 CreditMap = Annotated[dict[Identifier, ActorCredit], msgspec.Meta(max_length=MAX_ACTORS)]
 
 
+MAX_SCHEDULE_COUNT = 2**53  # samples and iterations in a ScheduleSpec: beyond any run, and exact as a float64
+MAX_SCHEDULE_LEVELS = 1_000_000  # stairs of a step schedule (more is a linear ramp)
+MAX_SCHEDULE_RATE = 700.0  # |rate| of an exponential schedule: exp(700) is finite, so p stays a number
+MAX_SCHEDULE_POINTS = 1024  # (samples, p) points of a table schedule
+ScheduleCount = Annotated[int, msgspec.Meta(ge=0, le=MAX_SCHEDULE_COUNT)]
+ScheduleKindName = Literal["LinearSchedule", "CosineSchedule", "StepSchedule", "ExponentialSchedule",
+                           "TableSchedule", "ConstantSchedule"]
+SCHEDULE_PARAMETERS: dict[str, tuple[str, ...]] = {  # the fields each kind has, and no other
+    "LinearSchedule": ("n_mix",), "CosineSchedule": ("n_mix",), "StepSchedule": ("n_mix", "levels"),
+    "ExponentialSchedule": ("n_mix", "rate"), "TableSchedule": ("points",), "ConstantSchedule": ("value",),
+}
+
+
+class ScheduleSpec(msgspec.Struct, frozen=True, omit_defaults=True):
+    """MixingState.schedule: the mixing schedule the scheduler holds, and the learner iteration it applies from.
+
+    `kind` and the parameters are those of the scheduler's state file (pogrl/scheduler/schedules.py); a spec
+    has exactly the parameters of its kind.
+    """
+
+    kind: ScheduleKindName
+    from_iteration: ScheduleCount  # the learner iteration from which it applies (0: the run's own schedule)
+    n_mix: Annotated[int, msgspec.Meta(ge=1, le=MAX_SCHEDULE_COUNT)] | None = None  # ramps: samples until p is 1
+    levels: Annotated[int, msgspec.Meta(ge=1, le=MAX_SCHEDULE_LEVELS)] | None = None  # StepSchedule: stairs
+    rate: Annotated[float, msgspec.Meta(ge=-MAX_SCHEDULE_RATE, le=MAX_SCHEDULE_RATE)] | None = None  # exponential:
+    # curvature, non-zero
+    points: Annotated[list[tuple[ScheduleCount, Probability]],
+                      msgspec.Meta(min_length=1, max_length=MAX_SCHEDULE_POINTS)] | None = None  # TableSchedule:
+    # (samples, p), samples strictly increasing
+    value: Probability | None = None  # ConstantSchedule: p throughout
+
+    def __post_init__(self) -> None:
+        wanted = SCHEDULE_PARAMETERS[self.kind]
+        present = tuple(name for name in ("n_mix", "levels", "rate", "points", "value")
+                        if getattr(self, name) is not None)
+        if present != wanted:
+            raise ProtocolError("schema", f"{self.kind} takes {', '.join(wanted)}, got {', '.join(present) or 'none'}")
+        if self.rate == 0.0:
+            raise ProtocolError("schema", "an exponential schedule's rate must be non-zero")
+        if self.points is not None and any(b[0] <= a[0] for a, b in itertools.pairwise(self.points)):
+            raise ProtocolError("schema", "a table schedule's sample counts must be strictly increasing")
+
+
 class MixingState(_Message, frozen=True, omit_defaults=True):
     """Scheduler to all: the global counters and the current mixing probability."""
 
     seq: NonNegInt  # increases with every broadcast of this scheduler
-    global_samples: NonNegInt  # samples the learner has accepted, over the whole run
+    global_samples: NonNegInt  # samples the learners have accepted (summed), over the whole run
     target_samples: NonNegInt  # the run's sample budget
     iteration: NonNegInt  # learner iterations (updates) completed
     policy_version: NonNegInt  # the version the learner is collecting samples for
@@ -148,6 +192,8 @@ class MixingState(_Message, frozen=True, omit_defaults=True):
     accepting: bool  # when false the learner is updating and new samples would be stale
     credits: CreditMap | None = None  # off-policy: per live actor id, what it may step; None: no credit
     # pacing (on-policy runs, or before the learner's first report); an actor missing from the map waits
+    schedule: ScheduleSpec | None = None  # the newest schedule the scheduler holds (a learner adopts it at its
+    # iteration from_iteration); None: a scheduler older than minor 7
 
 
 class PolicySpec(msgspec.Struct, frozen=True, omit_defaults=True):

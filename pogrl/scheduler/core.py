@@ -6,12 +6,13 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any
 
-from pogrl.proto import PROTOCOL_MAJOR, MixingState, SampleReport
+from pogrl.proto import PROTOCOL_MAJOR, MixingState, ProtocolError, SampleReport, ScheduleSpec
 from pogrl.proto.messages import Phase
 from pogrl.scheduler.credits import CreditBook
-from pogrl.scheduler.schedules import Schedule, schedule_from_dict, schedule_to_dict
+from pogrl.scheduler.schedules import Schedule, schedule_from_dict, schedule_spec, schedule_to_dict
 
 STATE_FORMAT = 1
+MAX_LEARNERS = 64  # learner ids whose counts are summed; a report of one more id is refused ('counter')
 
 
 @dataclass(frozen=True)
@@ -26,75 +27,132 @@ class SchedulerState:
     iteration_start_samples: int = 0  # global_samples when the current iteration's batch began
 
 
+@dataclass
+class LearnerLine:
+    """The latest report taken from one learner id."""
+
+    epoch: int = 0  # the learner incarnation whose reports are taken (SampleReport.epoch)
+    samples: int = 0
+    iteration: int = 0
+    restored: bool = False  # from a state file: its next report is taken even if it is behind
+
+
 class SchedulerCore:
-    """Pure logic, no bus: feed it reports and commands, read the state to broadcast."""
+    """Pure logic, no bus: feed it reports and commands, read the state to broadcast.
+
+    The global counter is the sum, over learner ids, of the accepted count of each one's latest taken
+    report (N >= 1 learners); each id has its own epoch and its own forward-only rule (`on_report`). The
+    iteration, policy version, accepting, done and the off-policy credits come from one learner alone:
+    the one that publishes the weights actors act with, `weights_learner`, or when that is None the
+    first learner id to report (a run's one learner). Its batch start is counted globally: its own
+    start plus the other learners' counts when its iteration began.
+
+    The scheduler alone holds the mixing schedule: `set_schedule` takes a new one from the learner's
+    next iteration on, and every MixingState carries the newest one it holds (`ScheduleSpec`, with the
+    learner iteration it applies from), which learners adopt.
+    """
 
     def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1,
-                 per_iteration: bool = False) -> None:
+                 per_iteration: bool = False, weights_learner: str | None = None) -> None:
         """`per_iteration` (on-policy runs): p_partial is the schedule's value at the sample count where the
         current iteration's batch began, one value per batch as in the paper's Algorithm 1; otherwise it
-        follows the global count sample by sample (off-policy)."""
+        follows the global count sample by sample (off-policy). ValueError for a schedule the protocol
+        cannot carry."""
         self.run_id = run_id
         self.per_iteration = per_iteration
         self.target_samples = target_samples
         self.schedule = schedule
+        self._spec = schedule_spec(schedule, 0)  # what a broadcast carries while nothing is pending
         self.state = SchedulerState()
         self.credits = CreditBook(credit_quantum, target_samples)  # off-policy pacing; idle until a report says
         self._seq = 0
-        self._pending: tuple[int, Schedule] | None = None  # (iteration it was asked at, schedule)
-        self._restored = False  # state from a file: the next report is taken even if it is behind it
-        self._epoch = 0  # the learner incarnation whose reports are taken (SampleReport.epoch)
+        self._pending: tuple[int, Schedule, ScheduleSpec] | None = None  # (iteration it was asked at, ...)
+        self._lead = weights_learner
+        self._learners: dict[str, LearnerLine] = {}
+        self._others_at_start = 0  # the other learners' counts when the lead's current iteration began
 
     def set_schedule(self, schedule: Schedule) -> None:
-        """Take `schedule` from the learner's next iteration on (the batch in progress keeps its own)."""
-        self._pending = (self.state.iteration, schedule)
+        """Take `schedule` from the learner's next iteration on (the batch in progress keeps its own);
+        ValueError for one the protocol cannot carry."""
+        asked_at = self.state.iteration
+        self._pending = (asked_at, schedule, schedule_spec(schedule, asked_at + 1))
+
+    def schedule_spec(self) -> ScheduleSpec:
+        """The schedule a broadcast carries: the pending one, else the one in force."""
+        return self._spec if self._pending is None else self._pending[2]
 
     def on_report(self, report: SampleReport, now: float | None = None) -> bool:
-        """Take a learner report; True when the broadcast state changed.
+        """Take a learner report; True when the broadcast state changed. ProtocolError 'counter' for a
+        report of a learner id beyond the MAX_LEARNERS already counted.
 
-        The counter only moves forward: a late or reordered report never lowers it. The exceptions are
-        the first report after `load_state_dict` and the first of a newer learner epoch: the learner's
-        count is the truth, and a learner resumed from an older checkpoint than the scheduler's saved
-        state (or than its predecessor reached) restarts the count there. A report of an older epoch
-        (a late one of a learner that is gone) is ignored. Credits (off-policy) follow every report of
-        the current epoch: see CreditBook.on_report.
+        Each learner's count only moves forward: a late or reordered report never lowers it. The
+        exceptions are its first report after `load_state_dict` and its first of a newer epoch: the
+        learner's count is the truth, and a learner resumed from an older checkpoint than the scheduler's
+        saved state (or than its predecessor reached) restarts its count there. A report of an older epoch
+        (a late one of a learner that is gone) is ignored. Credits (off-policy) follow every report of the
+        lead learner's current epoch: see CreditBook.on_report.
         """
-        if report.epoch < self._epoch:
+        line = self._line(report.learner_id)
+        if report.epoch < line.epoch:
             return False
-        newer, self._epoch = report.epoch > self._epoch, report.epoch
-        now = time.monotonic() if now is None else now
-        credits = self.credits.on_report(report.accepted_samples, report.sample_limit, report.actors, now)
-        credits |= self.credits.allocate(now)
-        behind = (report.accepted_samples, report.iteration) < (self.state.global_samples, self.state.iteration)
-        if behind and not (self._restored or newer):
+        newer, line.epoch = report.epoch > line.epoch, report.epoch
+        lead = self._is_lead(report.learner_id)
+        credits = False
+        if lead:
+            now = time.monotonic() if now is None else now
+            credits = self.credits.on_report(report.accepted_samples, report.sample_limit, report.actors, now)
+            credits |= self.credits.allocate(now)
+        behind = (report.accepted_samples, report.iteration) < (line.samples, line.iteration)
+        if behind and not (line.restored or newer):
             return credits
-        self._restored = False
-        new = replace(
+        line.samples, line.iteration, line.restored = report.accepted_samples, report.iteration, False
+        total = sum(learner.samples for learner in self._learners.values())
+        new = self._lead_state(report, total) if lead else replace(self.state, global_samples=total)
+        changed = new != self.state
+        self.state = new
+        if self._pending is not None and new.iteration > self._pending[0]:
+            _, self.schedule, self._spec = self._pending
+            self._pending = None
+            changed = True
+        return changed or credits
+
+    def _line(self, learner_id: str) -> LearnerLine:
+        if learner_id not in self._learners:
+            if len(self._learners) >= MAX_LEARNERS:
+                raise ProtocolError("counter", f"a report of learner {learner_id!r}: {MAX_LEARNERS} learners "
+                                               "are counted already")
+            self._learners[learner_id] = LearnerLine()
+        return self._learners[learner_id]
+
+    def _is_lead(self, learner_id: str) -> bool:
+        if self._lead is None:
+            self._lead = learner_id
+        return learner_id == self._lead
+
+    def _lead_state(self, report: SampleReport, total: int) -> SchedulerState:
+        others = total - report.accepted_samples
+        if report.iteration != self.state.iteration:
+            self._others_at_start = others
+        return replace(
             self.state,
-            iteration_start_samples=self._iteration_start(report),
-            global_samples=report.accepted_samples,
+            iteration_start_samples=self._iteration_start(report, total),
+            global_samples=total,
             iteration=report.iteration,
             policy_version=report.policy_version,
             accepting=report.accepting and not report.done,
             learner_seen=True,
             done=report.done,
         )
-        changed = new != self.state
-        self.state = new
-        if self._pending is not None and new.iteration > self._pending[0]:
-            self.schedule, self._pending = self._pending[1], None
-            changed = True
-        return changed or credits
 
-    def _iteration_start(self, report: SampleReport) -> int:
-        """Where the batch of the report's iteration began. A learner of minor 5 on says so; for an older
+    def _iteration_start(self, report: SampleReport, total: int) -> int:
+        """Where the batch of the lead's iteration began. A learner of minor 5 on says so; for an older
         one, the first report of an iteration precedes every sample of its batch (actors act on a version
         only once a MixingState carries it, and that MixingState follows this report), which fails when
         that report was missed, as by a scheduler restored from a file an iteration behind."""
         if report.iteration_start_samples is not None:
-            return report.iteration_start_samples
+            return self._others_at_start + report.iteration_start_samples
         started = report.iteration != self.state.iteration
-        return report.accepted_samples if started else self.state.iteration_start_samples
+        return total if started else self.state.iteration_start_samples
 
     def set_actor_alive(self, actor_id: str, alive: bool, now: float | None = None) -> bool:
         """Membership (an actor's liveliness token came or went); True when the broadcast changed."""
@@ -133,11 +191,12 @@ class SchedulerCore:
             paused=self.state.paused,
             accepting=self.state.accepting,
             credits=self.credits.entries() if self.credits.active else None,
+            schedule=self.schedule_spec(),
         )
 
     def state_dict(self) -> dict[str, Any]:
-        """What a restarted scheduler needs to go on: the counters, pause, schedule, broadcast seq and
-        the actors' credit grants.
+        """What a restarted scheduler needs to go on: the counters (in all and per learner id), pause,
+        schedule (and the learner iteration it applies from), broadcast seq and the actors' credit grants.
 
         Whether a learner is alive, accepting or done is not kept: the next report says.
         """
@@ -152,18 +211,27 @@ class SchedulerCore:
             "paused": state.paused,
             "seq": self._seq,
             "schedule": schedule_to_dict(self.schedule),
+            "schedule_from": self._spec.from_iteration,
             "pending": None if self._pending is None else [self._pending[0], schedule_to_dict(self._pending[1])],
             "credits": self.credits.state_dict(),
+            "lead": self._lead,
+            "learners": {learner_id: line.samples for learner_id, line in self._learners.items()},
         }
 
     def load_state_dict(self, data: dict[str, Any]) -> None:
-        """Take a `state_dict` of this run; ValueError for another run or format."""
+        """Take a `state_dict` of this run; ValueError for another run or format, or a schedule the protocol
+        cannot carry. Keys added since format 1 (`schedule_from`, `lead`, `learners`) may be absent."""
         if data.get("format") != STATE_FORMAT or data.get("run_id") != self.run_id:
             raise ValueError(f"scheduler state of format {data.get('format')} and run {data.get('run_id')!r}; "
                              f"this scheduler reads format {STATE_FORMAT} of run {self.run_id!r}")
         pending = data["pending"]
         self.schedule = schedule_from_dict(data["schedule"])
-        self._pending = None if pending is None else (int(pending[0]), schedule_from_dict(pending[1]))
+        self._spec = schedule_spec(self.schedule, int(data.get("schedule_from", 0)))
+        if pending is None:
+            self._pending = None
+        else:
+            asked_at, schedule = int(pending[0]), schedule_from_dict(pending[1])
+            self._pending = (asked_at, schedule, schedule_spec(schedule, asked_at + 1))
         self._seq = int(data["seq"])
         self.state = SchedulerState(global_samples=int(data["global_samples"]), iteration=int(data["iteration"]),
                                     policy_version=int(data["policy_version"]), paused=bool(data["paused"]),
@@ -171,4 +239,9 @@ class SchedulerCore:
                                                                          data["global_samples"])))
         if "credits" in data:  # absent in files written before credit pacing
             self.credits.load_state_dict(data["credits"], time.monotonic())
-        self._restored = True
+        lead = data.get("lead", self._lead)
+        if lead is not None and not isinstance(lead, str):
+            raise ValueError(f"lead {lead!r} is not a learner id")
+        self._lead = lead
+        self._learners = {str(learner_id): LearnerLine(samples=int(samples), restored=True)
+                          for learner_id, samples in dict(data.get("learners", {})).items()}

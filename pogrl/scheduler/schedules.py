@@ -13,6 +13,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
+import msgspec
+
+from pogrl.proto import ProtocolError, ScheduleSpec
+
 ObsSetting = Literal["full", "partial", "guided"]
 ScheduleKind = Literal["linear", "cosine", "step", "exponential", "table"]
 
@@ -175,3 +179,20 @@ def schedule_from_dict(data: dict[str, Any]) -> Schedule:
     except TypeError as error:
         raise ValueError(f"schedule {data}: {error}") from error
     return schedule
+
+
+def schedule_spec(schedule: Schedule, from_iteration: int = 0) -> ScheduleSpec:
+    """The wire form of one of the schedules above (MixingState.schedule), applying from learner iteration
+    `from_iteration`; ValueError for one the protocol's bounds refuse (no peer could decode it)."""
+    fields = schedule_to_dict(schedule)
+    try:
+        return msgspec.convert({**fields, "from_iteration": from_iteration}, ScheduleSpec)
+    except (msgspec.ValidationError, ProtocolError) as error:
+        raise ValueError(f"{schedule} cannot be broadcast: {error}") from error
+
+
+def schedule_from_spec(spec: ScheduleSpec) -> Schedule:
+    """The schedule a decoded ScheduleSpec describes; ValueError for one these classes refuse."""
+    fields = {name: getattr(spec, name) for name in ("n_mix", "levels", "rate", "points", "value")
+              if getattr(spec, name) is not None}
+    return schedule_from_dict({"kind": spec.kind, **fields})

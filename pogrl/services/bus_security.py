@@ -176,7 +176,7 @@ def role_grants(keys: Keys) -> dict[str, Grant]:
     return {
         LEARNER_USER: Grant(
             publish=(keys.weights, keys.report, keys.learner_metrics, keys.stats("learner", LEARNER_USER)),
-            subscribe=(keys.all_chunks, keys.command), serve=(keys.weights,),
+            subscribe=(keys.all_chunks, keys.mixing, keys.command), serve=(keys.weights,),
             token=(keys.alive("learner", LEARNER_USER),), watch=alive, discover=run),
         SCHEDULER_USER: Grant(
             publish=(keys.mixing, keys.stats("scheduler", SCHEDULER_USER)), subscribe=(keys.report, keys.command),

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Literal
 
-Algo = Literal["ppo", "ppo-lstm", "copos", "trpo", "sac"]
 ObsMode = Literal["full", "partial", "guided"]
 GuidedMode = Literal["act", "relabel"]
 View = Literal["partial", "full"]  # the view a trained policy acts on at test time

@@ -64,10 +64,10 @@ def docs() -> None:
 def reference() -> str:
     """The text of docs/configuration.md, from the config models."""
     from pogrl.services.config_docs import markdown_reference
-    from pogrl.services.presets import TASK_PRESETS
+    from pogrl.services.presets import preset_rows
     from pogrl.services.settings import run_config_schema
 
-    return markdown_reference(run_config_schema(), TASK_PRESETS)
+    return markdown_reference(run_config_schema(), preset_rows())
 
 
 def register(app: typer.Typer) -> None:

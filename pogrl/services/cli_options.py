@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from pogrl.services.choices import Algo, GuidedMode, ObsMode
+from pogrl.learner.registry import builtin_names
+from pogrl.services.choices import GuidedMode, ObsMode
 
 if TYPE_CHECKING:
     from pogrl.services.settings import RunConfig
@@ -21,7 +22,9 @@ SetOpt = Annotated[list[str] | None, typer.Option(
     help="Any config field, e.g. ppo.lr=5e-4 (VALUE is YAML; repeatable; wins over --config, the flags win over "
          "it; the fields: pogrl config show).")]
 TaskOpt = Annotated[str | None, typer.Option(help="Task id: cartpole, gym:<id>, rocksample-4-4, ...")]
-AlgoOpt = Annotated[Algo | None, typer.Option(help="Algorithm (its settings: the config section of that name).")]
+AlgoOpt = Annotated[str | None, typer.Option(
+    metavar="ALGO", help=f"Algorithm: {', '.join(builtin_names())}, or one a plugin registers (its settings: the "
+                         "config section of that name).")]
 ObsOpt = Annotated[ObsMode | None, typer.Option(help="The view acted on and trained; guided fades the full view out.")]
 StepsOpt = Annotated[int | None, typer.Option(help="Sample budget.")]
 ActorsOpt = Annotated[int | None, typer.Option(help="Actor processes.")]

@@ -110,7 +110,8 @@ def evaluate(
         if robot_config is None:
             driver = TaskDriver(task)
         else:
-            spec = sim_robot_spec(config.task, config.mask, config.observation, config.task_options, robot_config)
+            spec = sim_robot_spec(config.task, config.mask, config.observation_tables, config.task_options,
+                                  robot_config)
             driver = robot_driver(spec, robot_config.separate_process)
     except ValueError as error:
         typer.echo(str(error), err=True)

@@ -44,7 +44,7 @@ def robot(
     except ValueError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error
-    spec = sim_robot_spec(config.task, config.mask, config.observation, config.task_options, settings)
+    spec = sim_robot_spec(config.task, config.mask, config.observation_tables, config.task_options, settings)
     driver = robot_driver(spec, settings.separate_process)
     services: list[RobotService] = []
 

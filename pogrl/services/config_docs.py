@@ -4,7 +4,8 @@ every field (`pogrl config docs`, committed as docs/configuration.md), both from
 from __future__ import annotations
 
 import textwrap
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import yaml
@@ -69,14 +70,23 @@ def _table(name: str, node: Schema, root: Schema) -> list[str]:
     return rows
 
 
-def _preset_rows(presets: Mapping[str, Mapping[str, Any]]) -> list[str]:
-    rows = ["| Task | Fields it sets where the config leaves them unset |", "|---|---|"]
-    for task, preset in presets.items():
-        items = [f"`{key}.{field}: {flow_yaml(value)}`" for key, inner in preset.items() if isinstance(inner, dict)
-                 for field, value in inner.items()]
-        items += [f"`{key}: {flow_yaml(value)}`" for key, value in preset.items() if not isinstance(value, dict)]
-        rows.append(f"| `{task}` | {', '.join(items)} |")
+def _preset_rows(presets: Sequence[PresetRow]) -> list[str]:
+    rows = ["| Preset | Tasks | Fields it sets where the config leaves them unset | Why |", "|---|---|---|---|"]
+    for row in presets:
+        prefix = f"{row.section}." if row.section else ""
+        items = [f"`{prefix}{field}: {flow_yaml(value)}`" for field, value in row.fields.items()]
+        tasks = ", ".join(f"`{task}`" for task in row.tasks)
+        rows.append(f"| `{row.name}` | {tasks} | {', '.join(items)} | {_cell(row.why)} |")
     return rows
+
+
+@dataclass(frozen=True)
+class PresetRow:
+    name: str
+    section: str | None  # None: top-level fields
+    tasks: tuple[str, ...]
+    fields: Mapping[str, Any]
+    why: str
 
 
 INTRO = """\
@@ -87,7 +97,8 @@ config of that run, every field written out.
 Where a field's value comes from, the later winning:
 
 1. its default (the tables below);
-2. the task's preset ([the last table](#task-presets)), only where nothing below sets the field;
+2. the presets of the task and algorithm ([the last table](#presets)), only where nothing below sets the field
+   (`presets` names them; config.yaml lists those applied);
 3. `--config FILE`;
 4. `--set FIELD=VALUE` (repeatable): FIELD is a dotted path (`ppo.lr`, `copos.hidden`,
    `bus.security.tls.mtls`, a top-level field such as `envs_per_actor`, or a key below `task_options`),
@@ -102,8 +113,8 @@ names the field (exit code 2). `pogrl config show --task T --algo A [--set ...]`
 `pogrl config schema` prints the JSON Schema."""
 
 
-def markdown_reference(schema: Schema, presets: Mapping[str, Mapping[str, Any]]) -> str:
-    """The Markdown reference of every field, section by section, and the task presets."""
+def markdown_reference(schema: Schema, presets: Sequence[PresetRow]) -> str:
+    """The Markdown reference of every field, section by section, and the presets."""
     lines = ["# Configuration", "",
              "<!-- Generated from the config models by `pogrl config docs > docs/configuration.md`: edit the "
              "field docstrings in the models, not this file. -->", "", INTRO]
@@ -114,5 +125,5 @@ def markdown_reference(schema: Schema, presets: Mapping[str, Mapping[str, Any]])
         if intro:
             lines += [intro, ""]
         lines += _table(name, node, schema)
-    lines += ["", "## Task presets", "", *_preset_rows(presets)]
+    lines += ["", "## Presets", "", *_preset_rows(presets)]
     return "\n".join(lines) + "\n"

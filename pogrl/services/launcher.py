@@ -107,8 +107,9 @@ def check_task(config: RunConfig) -> None:
     try:
         task = config.make_task()
         layout = task_layout(task, config.policy_history_length)
-        if config.off_policy and layout.discrete:
-            raise ValueError(f"{config.algo} supports continuous actions only; this task's are discrete")
+        violations = config.algorithm.violations(config.facts(discrete=layout.discrete))
+        if violations:
+            raise ValueError("; ".join(violations))
     except (ValueError, TypeError, GymError) as error:
         cause = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise RunInputError(f"task {config.task!r}: {cause}") from error

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,25 +18,32 @@ from pogrl.actor.core import task_layout
 from pogrl.actor.tasks import Task
 from pogrl.core import Bus, Subscription
 from pogrl.learner.artifacts import SUMMARY_FILE, write_json_atomic
-from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.checkpoint import CHECKPOINT_FILE, REPLAY_FILE, load_checkpoint, save_checkpoint
 from pogrl.learner.chunk_check import ChunkCheck
-from pogrl.learner.copos import COPOS
 from pogrl.learner.core import LearnerCore
 from pogrl.learner.loggers import RunLoggers
 from pogrl.learner.off_policy import OffPolicyLearner
 from pogrl.learner.on_policy import OnPolicyLearner
-from pogrl.learner.ppo import PPO
-from pogrl.learner.ppo_lstm import PPOLSTM
-from pogrl.learner.sac import SAC
-from pogrl.learner.trpo import TRPO
+from pogrl.learner.registry import AgentContext
 from pogrl.learner.views import View
 from pogrl.policy.files import POLICY_FILE, save_policy
 from pogrl.policy.history import HistoryLayout
-from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, LearnerMetrics, ProtocolError, TrajectoryChunk, encode
+from pogrl.proto import (
+    PROTOCOL_MAJOR,
+    Command,
+    Decoder,
+    Keys,
+    LearnerMetrics,
+    MixingState,
+    ProtocolError,
+    ScheduleSpec,
+    TrajectoryChunk,
+    encode,
+)
 from pogrl.proto.codec import CONTROL_MAX_BYTES
 from pogrl.scheduler import Schedule
-from pogrl.scheduler.schedules import schedule_from_dict, schedule_to_dict
+from pogrl.scheduler.report_check import report_bounds
+from pogrl.scheduler.schedules import schedule_from_spec, schedule_spec
 from pogrl.services.settings import RunConfig
 from pogrl.services.worker import RejectionLog, StatsPublisher
 
@@ -47,33 +52,33 @@ REPORT_INTERVAL_S = 0.1
 CHUNK_INBOX = 8192  # chunks held between two drains, of all actors
 CHUNKS_PER_ACTOR = 1024  # of one actor key: many rounds of its environments, and no more for a flood on one key
 LIMIT_REPORT_GAP_S = 0.02  # off-policy: a moved pacing limit (updates ran) is reported at most this often
-CONFIG_HISTORY_FILE = "config_history.jsonl"
 
 _VIEWS: dict[str, View] = {"full": "full", "partial": "partial", "guided": "acted"}
 
 
-def build_algorithm(config: RunConfig, layout: HistoryLayout) -> OnPolicyAlgorithm | SequenceAlgorithm:
-    """The on-policy algorithm of a run config."""
-    if config.algo == "ppo-lstm":
-        return PPOLSTM(layout, config.ppo_lstm)
-    if config.algo == "copos":
-        copos = config.copos
-        return COPOS(layout, copos if copos.total_steps else replace(copos, total_steps=config.steps))
-    if config.algo == "trpo":
-        return TRPO(layout, config.trpo)
-    return PPO(layout, config.ppo)
+def action_bounds(space: gym.Space[Any]) -> tuple[np.ndarray, np.ndarray] | None:
+    """A continuous action space's (low, high); None for discrete actions."""
+    return (np.asarray(space.low), np.asarray(space.high)) if isinstance(space, gym.spaces.Box) else None
+
+
+def build_agent(config: RunConfig, layout: HistoryLayout, task: Task) -> Any:
+    """The run's algorithm, built by its registry entry."""
+    env = task.make_env()
+    bounds = action_bounds(env.action_space)
+    env.close()
+    low, high = bounds if bounds is not None else (None, None)
+    return config.algorithm.build(config.algo_settings, AgentContext(layout, low, high, config.seed, config.steps))
 
 
 def build_chunk_check(config: RunConfig, layout: HistoryLayout, task: Task) -> ChunkCheck:
     """What the run's own actors can send: sizes from the task and the config, never from a peer."""
     env = task.make_env()
     space = env.action_space
-    bounds = (np.asarray(space.low), np.asarray(space.high)) if config.off_policy and isinstance(
-        space, gym.spaces.Box) else None
+    bounds = action_bounds(space) if config.off_policy else None
     time_limit = env.spec.max_episode_steps if env.spec is not None else getattr(env.unwrapped, "max_steps", None)
     env.close()
     return ChunkCheck(layout, config.chunk_rows, config.policy_history_length,
-                      lstm_hidden=config.ppo_lstm.lstm_hidden if config.recurrent else 0, action_bounds=bounds,
+                      lstm_hidden=config.algorithm.lstm_hidden(config.algo_settings), action_bounds=bounds,
                       max_episode_steps=time_limit if isinstance(time_limit, int) else None)
 
 
@@ -94,16 +99,14 @@ def chunk_sender(key: str) -> str:
 
 
 def build_core(config: RunConfig, learner_id: str, layout: HistoryLayout, task: Task) -> LearnerCore:
-    """The learner core of a run config: the rolling replay for SAC, batches for the rest."""
+    """The learner core of a run config, by its algorithm's family: a rolling replay off-policy, batches on-policy."""
+    agent = build_agent(config, layout, task)
     if config.off_policy:
-        space = task.make_env().action_space
-        if not isinstance(space, gym.spaces.Box):
-            raise ValueError(f"SAC supports continuous (Box) action spaces only; {config.task} has {space}")
-        sac = SAC(layout, config.sac, np.asarray(space.low), np.asarray(space.high), seed=config.seed)
-        return OffPolicyLearner(config.run_id, learner_id, layout, sac, config.steps, config.seed,
-                                discount=task.discount, iteration_updates=config.sac_iteration_updates,
-                                max_ahead_steps=config.sac_max_ahead_steps, max_policy_lag=config.policy_lag_limit)
-    return OnPolicyLearner(config.run_id, learner_id, layout, build_algorithm(config, layout), config.steps,
+        settings = config.algo_settings
+        return OffPolicyLearner(config.run_id, learner_id, layout, agent, config.steps, config.seed,
+                                discount=task.discount, iteration_updates=settings.iteration_updates,
+                                max_ahead_steps=settings.max_ahead_steps, max_policy_lag=config.policy_lag_limit)
+    return OnPolicyLearner(config.run_id, learner_id, layout, agent, config.steps,
                            config.seed, discount=task.discount, view=_VIEWS[config.obs],
                            max_policy_lag=config.policy_lag_limit or 0,
                            relabel=config.obs == "guided" and config.guided_mode == "relabel")
@@ -121,8 +124,10 @@ class LearnerService:
         self.keys = Keys(config.run_id)
         task = config.make_task()
         self.layout = task_layout(task, config.policy_history_length)
-        self.schedule = config.make_schedule()
-        self._pending_schedule: Schedule | None = None
+        self.schedule = config.make_schedule()  # the scheduler's initial one too: a MixingState changes it
+        self._schedule_spec = schedule_spec(self.schedule)  # the wire form of the one in force
+        self._pending_schedule: tuple[ScheduleSpec, Schedule] | None = None  # broadcast, due at its from_iteration
+        self.mixing_bounds = report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor)
         torch.manual_seed(config.seed)
         self.core = build_core(config, process_id, self.layout, task)
         self.chunk_check = build_chunk_check(config, self.layout, task)
@@ -145,8 +150,7 @@ class LearnerService:
     @property
     def replay_path(self) -> Path | None:
         """Where SAC's replay is saved, when `replay_checkpoint_every` turns it on."""
-        if self.run_dir is None or not self.config.replay_checkpoint_every or not isinstance(self.core,
-                                                                                              OffPolicyLearner):
+        if self.run_dir is None or not self.config.replay_checkpoint_every or self.core.replay is None:
             return None
         return self.run_dir / REPLAY_FILE
 
@@ -155,17 +159,14 @@ class LearnerService:
             raise ValueError("resuming needs a run directory")
         state = load_checkpoint(self.checkpoint_path)
         self.core.load_state_dict(state)
-        if "schedule" in state:  # set_schedule changes outlive the process
-            self.schedule = schedule_from_dict(state["schedule"]["current"])
-            pending = state["schedule"]["pending"]
-            self._pending_schedule = None if pending is None else schedule_from_dict(pending)
+        # a "schedule" in an older checkpoint is left unread: the scheduler holds it and the next MixingState says
         if self.metrics:
             self.metrics.truncate_after(self.core.counters.iteration, self.core.counters.accepted_samples)
         replay = self.replay_path
-        if replay is not None and replay.exists() and isinstance(self.core, OffPolicyLearner):
+        if replay is not None and replay.exists() and self.core.replay is not None:
             self.core.replay.load_state_dict(load_checkpoint(replay))
             log.info("replay restored: %d transitions", len(self.core.replay))
-        elif isinstance(self.core, OffPolicyLearner):
+        elif self.core.replay is not None:
             log.warning("no saved replay (replay_checkpoint_every is %d): SAC resumes with an empty replay, "
                         "which an uninterrupted run never has", self.config.replay_checkpoint_every)
         log.info("resumed at iteration %d, %d samples, policy version %d", self.core.counters.iteration,
@@ -177,15 +178,12 @@ class LearnerService:
         resumed learner never holds transitions its counters do not include."""
         if self.checkpoint_path is None:
             return
-        state = self.core.state_dict()
-        state["schedule"] = {"current": schedule_to_dict(self.schedule), "pending": None
-                             if self._pending_schedule is None else schedule_to_dict(self._pending_schedule)}
-        save_checkpoint(self.checkpoint_path, state)
+        save_checkpoint(self.checkpoint_path, self.core.state_dict())
         iteration = self.core.counters.iteration
         self._last_checkpoint = (iteration, time.monotonic())
         path = self.replay_path
         due = iteration - self._last_replay_checkpoint >= self.config.replay_checkpoint_every
-        if path is not None and isinstance(self.core, OffPolicyLearner) and (replay or due):
+        if path is not None and self.core.replay is not None and (replay or due):
             save_checkpoint(path, self.core.replay.state_dict())
             self._last_replay_checkpoint = iteration
 
@@ -202,6 +200,8 @@ class LearnerService:
         chunks = self.bus.subscribe(self.keys.all_chunks, wake=wake, maxsize=CHUNK_INBOX, per_key=CHUNKS_PER_ACTOR,
                                     max_bytes=self.chunk_check.max_bytes)
         commands = self.bus.subscribe(self.keys.command, wake=wake, max_bytes=CONTROL_MAX_BYTES)
+        mixing = self.bus.subscribe(self.keys.mixing, max_bytes=CONTROL_MAX_BYTES)  # the schedule; read each pass
+        mixing_decoder = Decoder(MixingState, max_bytes=CONTROL_MAX_BYTES)
         chunk_decoder = Decoder(TrajectoryChunk, max_bytes=self.chunk_check.max_bytes)
         command_decoder = Decoder(Command, max_bytes=CONTROL_MAX_BYTES)
         stats = StatsPublisher(self.bus, self.keys, "learner", self.process_id, self.config.stats_interval_s)
@@ -234,7 +234,7 @@ class LearnerService:
                     self.core.reject("shape")
                     self.rejections.add(ProtocolError("shape", f"the learner could not take chunk "
                                                                f"{chunk.actor_id}/{chunk.seq}: {error!r}"))
-            self.core.counters.dropped.update(self.rejections.take_drops(chunks.inbox, commands.inbox))
+            self.core.counters.dropped.update(self.rejections.take_drops(chunks.inbox, commands.inbox, mixing.inbox))
             for sample in commands.inbox.drain():
                 try:
                     command = command_decoder.decode(sample.payload, self.config.run_id)
@@ -247,14 +247,13 @@ class LearnerService:
                     stop.set()
                 elif command.command == "checkpoint":
                     self.checkpoint(replay=True)
-                elif command.command == "set_schedule":
-                    self._reschedule(command)
+            self._take_mixing(mixing, mixing_decoder)
             accepting = self.core.accepting
             if accepting != was_accepting:
                 self._report()  # pacing: tell the actors at once
                 last_report = time.monotonic()
             if self.core.has_work:
-                if isinstance(self.core, OnPolicyLearner):
+                if self.core.pauses_to_update:
                     self._report()  # not accepting: actors stop while the batch trains
                 self._work()
             was_accepting = self.core.accepting
@@ -275,19 +274,33 @@ class LearnerService:
         if self.metrics:
             self.metrics.close()
 
-    def _reschedule(self, command: Command) -> None:
-        """A schedule change, taken from the next iteration on and recorded in the run's config history."""
-        try:
-            schedule = self.config.rescheduled(command.args)
-        except ValueError as error:
-            self.rejections.add(ProtocolError("schema", str(error)))
-            return
-        self._pending_schedule = schedule
-        if self.run_dir:
-            record = {"time": time.time(), "iteration": self.core.counters.iteration, "command": "set_schedule",
-                      "args": dict(command.args), "issued_by": command.issued_by, "schedule": repr(schedule)}
-            with (self.run_dir / CONFIG_HISTORY_FILE).open("a") as handle:
-                handle.write(json.dumps(record, sort_keys=True) + "\n")
+    def _take_mixing(self, mixing: Subscription, decoder: Decoder[MixingState]) -> None:
+        """The scheduler's broadcasts, checked as actors check them. The newest one's schedule is pending until
+        the iteration it applies from; when it is the schedule in force, nothing is pending."""
+        for sample in mixing.inbox.drain():
+            try:
+                state = decoder.decode(sample.payload, self.config.run_id)
+                self.mixing_bounds.check_mixing(state)
+                spec = state.schedule
+                schedule = None if spec is None else schedule_from_spec(spec)
+            except ProtocolError as error:
+                self.core.reject(error.reason)
+                self.rejections.add(error)
+                continue
+            except ValueError as error:  # a decoded spec the schedule classes refuse
+                self.core.reject("schema")
+                self.rejections.add(ProtocolError("schema", f"mixing state schedule: {error}"))
+                continue
+            if spec is not None and schedule is not None:
+                self._pending_schedule = None if spec == self._schedule_spec else (spec, schedule)
+        self._adopt_due_schedule()
+
+    def _adopt_due_schedule(self) -> None:
+        """Take the pending schedule once this learner has reached the iteration it applies from."""
+        pending = self._pending_schedule
+        if pending is not None and self.core.counters.iteration >= pending[0].from_iteration:
+            (self._schedule_spec, self.schedule), self._pending_schedule = pending, None
+            log.info("schedule from iteration %d: %r", self.core.counters.iteration, self.schedule)
 
     def _report(self) -> None:
         report = msgspec.structs.replace(self.core.report(), epoch=self.core.epoch)
@@ -300,8 +313,7 @@ class LearnerService:
             self._publish_iteration(done)
 
     def _publish_iteration(self, metrics: dict[str, Any]) -> None:
-        if self._pending_schedule is not None:
-            self.schedule, self._pending_schedule = self._pending_schedule, None
+        self._adopt_due_schedule()
         metrics["mix/p_partial"] = self.schedule.p_partial(self.core.counters.accepted_samples)
         metrics["time/wall_s"] = time.monotonic() - self._started
         self._weights = encode(self.core.weights())
@@ -322,7 +334,7 @@ class LearnerService:
     @property
     def saved_samples(self) -> int:
         """The accepted count a checkpoint keeps: an on-policy batch in progress is not in it."""
-        unsaved = self.core.batch_samples if isinstance(self.core, OnPolicyLearner) else 0
+        unsaved = self.core.unsaved_samples
         return self.core.counters.accepted_samples - unsaved
 
     def summary(self, stopped: bool = False) -> dict[str, Any]:

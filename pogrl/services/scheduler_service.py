@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import threading
 import time
@@ -19,7 +20,8 @@ from pogrl.services.worker import RejectionLog, StatsPublisher
 
 log = logging.getLogger("pogrl")
 SAVE_INTERVAL_S = 0.2  # counters alone are rewritten at most this often (commands and schedule switches at once)
-_OPERATOR_STATE = ("paused", "schedule", "pending")  # saved as soon as they change (and credit grants)
+_OPERATOR_STATE = ("paused", "schedule", "schedule_from", "pending")  # saved at once when changed (credits too)
+CONFIG_HISTORY_FILE = "config_history.jsonl"  # in the run directory: one line per schedule change
 
 
 def _grants(state: dict[str, Any]) -> dict[str, int]:
@@ -57,12 +59,14 @@ class SchedulerService:
         self.keys = Keys(config.run_id)
         self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule(),
                                   credit_quantum=config.envs_per_actor, per_iteration=not config.off_policy)
-        if config.off_policy and config.sac_max_ahead_steps < 2 * config.actors * config.envs_per_actor:
-            log.warning("sac_max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "
-                        "environments): actors will often wait for credit", config.sac_max_ahead_steps,
+        ahead = config.algo_settings.max_ahead_steps if config.off_policy else None
+        if ahead is not None and ahead < 2 * config.actors * config.envs_per_actor:
+            log.warning("%s.max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "
+                        "environments): actors will often wait for credit", config.algorithm.section, ahead,
                         config.actors, config.envs_per_actor)
         self.rejections = RejectionLog("scheduler")
         self.report_bounds = report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor)
+        self.run_dir = run_dir
         self.state_path = run_dir / SCHEDULER_STATE_FILE if run_dir else None
         self._reports = Decoder(SampleReport, max_bytes=CONTROL_MAX_BYTES)
         self._commands = Decoder(Command, max_bytes=CONTROL_MAX_BYTES)
@@ -171,9 +175,25 @@ class SchedulerService:
             elif command.command == "stop":
                 stop.set()
             elif command.command == "set_schedule":
-                try:
-                    self.core.set_schedule(self.config.rescheduled(command.args))
-                except ValueError as error:
-                    self.rejections.add(ProtocolError("schema", str(error)))
+                changed |= self._reschedule(command)
             self.save(force=True)  # an operator's pause or schedule is never lost to a restart
         return changed
+
+    def _reschedule(self, command: Command) -> bool:
+        """A schedule change, taken from the learner's next iteration on (every broadcast carries it) and
+        recorded in the run's config history; True when it was taken."""
+        try:
+            schedule = self.config.rescheduled(command.args)
+            self.core.set_schedule(schedule)
+        except ValueError as error:
+            self.rejections.add(ProtocolError("schema", str(error)))
+            return False
+        if self.run_dir:
+            record = {"time": time.time(), "iteration": self.core.state.iteration, "command": "set_schedule",
+                      "args": dict(command.args), "issued_by": command.issued_by, "schedule": repr(schedule)}
+            try:
+                with (self.run_dir / CONFIG_HISTORY_FILE).open("a") as handle:
+                    handle.write(json.dumps(record, sort_keys=True) + "\n")
+            except OSError as error:  # the change is taken and saved in the state file all the same
+                log.warning("could not record the schedule change in %s: %s", CONFIG_HISTORY_FILE, error)
+        return True

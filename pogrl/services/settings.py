@@ -9,9 +9,20 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    TypeAdapter,
+    ValidationError,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
+from pogrl.actor.observation.spec import ObservationSpec, StageSpec
 from pogrl.actor.tasks import Task, make_task
+from pogrl.learner import registry
 from pogrl.learner.copos import COPOSConfig
 from pogrl.learner.loggers import LoggerName, default_loggers
 from pogrl.learner.ppo import PPOConfig
@@ -21,11 +32,16 @@ from pogrl.learner.trpo import TRPOConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 from pogrl.services.api.settings import ApiSettings
 from pogrl.services.bus_security import BusSecurity
-from pogrl.services.choices import Algo, GuidedMode, ObsMode
+from pogrl.services.choices import GuidedMode, ObsMode
 from pogrl.services.overrides import OverrideError, apply_assignments, parse_assignment
-from pogrl.services.presets import with_task_presets
+from pogrl.services.presets import with_presets
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
+MOVED_FIELDS = {  # old top-level field -> where it is now (2026-12-21)
+    "sac_iteration_updates": "sac.iteration_updates",
+    "sac_max_ahead_steps": "sac.max_ahead_steps",
+    "replay_checkpoint_every": "sac.replay_checkpoint_every",
+}
 
 
 class _Frozen(BaseModel):
@@ -62,12 +78,12 @@ class ScheduleSettings(_Frozen):
 
     kind: ScheduleKind = "linear"
     """Shape of p_partial over the mixing phase (the paper: linear)."""
-    levels: int = Field(4, ge=1)
+    levels: int = Field(4, ge=1, le=1_000_000)
     """step: number of stairs."""
-    rate: float = 5.0
-    """exponential: curvature (positive stays full-heavy for longer)."""
-    table: list[tuple[int, float]] = []
-    """table: (samples, p_partial) points, linear in between."""
+    rate: float = Field(5.0, ge=-700, le=700)
+    """exponential: curvature (positive stays full-heavy for longer; not 0)."""
+    table: list[tuple[int, float]] = Field([], max_length=1024)
+    """table: (samples, p_partial) points, linear in between (at most 1024, as MixingState carries them)."""
 
 
 class RunConfig(_Frozen):
@@ -79,12 +95,19 @@ class RunConfig(_Frozen):
     """Task id: cartpole, gym:<id>, rocksample-4-4, hopper, ... (docs/tasks.md)."""
     mask: str | None = None
     """Dims zeroed in the partial view, e.g. "1,3" or "2-6" (0-based)."""
-    observation: list[dict[str, Any]] | None = None
+    observation: tuple[StageSpec, ...] | None = None
     """Observation spec (stages), replaces the task's own (docs/tasks.md)."""
     task_options: dict[str, Any] = {}
     """The task's own options (e.g. RockSample max_steps), validated by the task."""
-    algo: Algo = "ppo"
-    """The algorithm; its settings are the section of the same name (ppo-lstm: ppo_lstm)."""
+    algo: str = Field("ppo", examples=registry.builtin_names())
+    """The algorithm: ppo, ppo-lstm, copos, trpo, sac, or one a plugin registers; its settings are the section of
+    the same name (ppo-lstm: ppo_lstm)."""
+    plugins: list[str] = []
+    """Modules every process of the run imports first; they register algorithms (pogrl.learner.registry)."""
+    presets: list[str] | None = None
+    """Named config fragments applied where the config does not set their fields: a task's (e.g.
+    rocksample-throughput) or an algorithm's for the task (e.g. copos/mujoco); docs/configuration.md lists them.
+    None: those of the task and algorithm; config.yaml lists the ones applied; []: none."""
     obs: ObsMode = "guided"
     """Which view is acted on and trained: full, partial, or guided (the full view fades out)."""
     steps: int = Field(100_000, ge=1)
@@ -118,17 +141,12 @@ class RunConfig(_Frozen):
     """TRPO's settings (algo: trpo)."""
     sac: SACConfig = SACConfig()
     """SAC's settings (algo: sac)."""
-    sac_iteration_updates: int = Field(1000, ge=1)
-    """SAC: updates per learner iteration (a weights broadcast)."""
-    sac_max_ahead_steps: int = Field(1000, ge=1)
-    """SAC: the data's most env steps ahead of the updates (credits)."""
+    plugin_sections: dict[str, dict[str, Any]] = {}
+    """The settings of plugin algorithms, by section (given at the top level like a built-in's section)."""
     max_policy_lag: int | None = Field(None, ge=0)
     """Versions a sample's acting policy may be behind the learner's; older samples are dropped (reason
     policy_lag). None: 0 on-policy (a batch is of one version), no limit for SAC (the replay is off-policy by
     design). Above 0 only for PPO, PPO-LSTM (their ratio uses the acting log-probabilities) and SAC."""
-    replay_checkpoint_every: int = Field(0, ge=0)
-    """SAC: learner iterations between replay-buffer checkpoints (replay.pt, restored by --resume); 0: the replay
-    is not saved and refills on resume."""
     bus: BusSettings = BusSettings()
     """The Zenoh session every process opens."""
     api: ApiSettings = ApiSettings()
@@ -147,13 +165,43 @@ class RunConfig(_Frozen):
     under RUN_DIR/tensorboard), wandb (Weights & Biases, online or offline as $WANDB_MODE says; the wandb
     extra). Default: jsonl and csv, and tensorboard where its package is installed."""
 
+    @model_validator(mode="before")
+    @classmethod
+    def _plugins_and_moved_fields(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        moved = [f"{old} -> {new}" for old, new in MOVED_FIELDS.items() if old in data]
+        if moved:
+            raise ValueError(f"fields moved on 2026-12-21: {', '.join(moved)}")
+        plugins = data.get("plugins") or []
+        if isinstance(plugins, list) and all(isinstance(p, str) for p in plugins):
+            registry.load_plugins(plugins)
+        data = with_presets(data)
+        plugged = {registry.get(name).section: registry.get(name) for name in registry.names()
+                   if name not in registry.builtin_names() and registry.get(name).section not in cls.model_fields}
+        held = data.get("plugin_sections") or {}
+        given = {**held, **{section: data[section] for section in plugged if section in data}} if isinstance(
+            held, dict) else {}
+        if not given:
+            return data
+        sections = {section: _resolved_section(section, plugged[section].config, value) if section in plugged else value
+                    for section, value in given.items()}
+        rest = {k: v for k, v in data.items() if k not in given}
+        return {**rest, "plugin_sections": sections}
+
     @model_validator(mode="after")
     def _check(self) -> RunConfig:
         if self.n_mix is not None and self.obs != "guided":
             raise ValueError("n_mix only applies with obs: guided")
-        if self.max_policy_lag and self.algo in ("trpo", "copos"):
-            raise ValueError(f"max_policy_lag must be 0 for {self.algo}: its trust region takes the current "
-                             "policy as the one that acted the batch")
+        if self.algo not in registry.names():
+            raise ValueError(f"algo: unknown algorithm {self.algo!r}; known: {', '.join(registry.names())}")
+        try:
+            _ = self.algo_settings
+        except ValidationError as error:
+            raise ValueError(f"{self.algorithm.section}: {format_validation_error(error)}") from error
+        violations = self.algorithm.violations(self.facts(discrete=None))
+        if violations:
+            raise ValueError("; ".join(violations))
         try:
             self.make_schedule()
         except ValueError as error:
@@ -165,8 +213,30 @@ class RunConfig(_Frozen):
         return self
 
     @property
+    def algorithm(self) -> registry.AlgorithmBuilder:
+        """The run's algorithm, from the registry."""
+        return registry.get(self.algo)
+
+    @property
+    def algo_settings(self) -> Any:
+        """The run's algorithm's section, validated by its config model."""
+        section = self.algorithm.section
+        if section in type(self).model_fields:
+            return getattr(self, section)
+        return TypeAdapter(self.algorithm.config).validate_python(self.plugin_sections.get(section, {}))
+
+    def facts(self, discrete: bool | None) -> registry.RunFacts:
+        """What the algorithm's constraints check (`discrete`: the task's actions, None before its env is built)."""
+        return registry.RunFacts(discrete=discrete, obs=self.obs, max_policy_lag=self.max_policy_lag)
+
+    @property
     def off_policy(self) -> bool:
-        return self.algo == "sac"
+        return self.algorithm.family == "off-policy"
+
+    @property
+    def replay_checkpoint_every(self) -> int:
+        """Off-policy: iterations between replay checkpoints (0: not saved, and always 0 on-policy)."""
+        return int(getattr(self.algo_settings, "replay_checkpoint_every", 0)) if self.off_policy else 0
 
     @property
     def policy_lag_limit(self) -> int | None:
@@ -181,13 +251,11 @@ class RunConfig(_Frozen):
         (None: no per-version limit, as off-policy or with `max_policy_lag` above 0)."""
         if self.off_policy or self.policy_lag_limit != 0:
             return None
-        sections: dict[str, int] = {"ppo": self.ppo.batch_steps, "ppo-lstm": self.ppo_lstm.batch_steps,
-                                    "copos": self.copos.batch_steps, "trpo": self.trpo.batch_steps}
-        return sections[self.algo]
+        return self.algorithm.batch_steps(self.algo_settings)
 
     @property
     def recurrent(self) -> bool:
-        return self.algo == "ppo-lstm"
+        return self.algorithm.recurrent
 
     @property
     def policy_history_length(self) -> int:
@@ -219,9 +287,30 @@ class RunConfig(_Frozen):
         return make_schedule("guided", self.steps, n_mix or self.n_mix, "linear" if kind else s.kind, s.levels,
                              s.rate, s.table)
 
+    @property
+    def observation_tables(self) -> list[dict[str, Any]] | None:
+        """The observation spec as plain tables, as a run config writes it (for a process that rebuilds it)."""
+        return None if self.observation is None else [stage.model_dump(mode="json") for stage in self.observation]
+
     def make_task(self) -> Task:
         """The run's task, with its observation spec and options applied."""
-        return make_task(self.task, self.mask, observation=self.observation, **self.task_options)
+        observation = None if self.observation is None else ObservationSpec(stages=self.observation)
+        return make_task(self.task, self.mask, observation=observation, **self.task_options)
+
+
+def _resolved_section(section: str, model: type, value: Any) -> Any:
+    """A plugin's section with every default written out; ValueError naming the section and field."""
+    holder = _section_holder(model)
+    try:
+        return holder.model_validate({"section": value}).model_dump(mode="json")["section"]
+    except ValidationError as error:
+        raise ValueError(format_validation_error(error).replace("invalid config: section", section)) from None
+
+
+@functools.cache
+def _section_holder(model: type) -> type[BaseModel]:
+    """A model with one field of `model`, validated as RunConfig validates a built-in section."""
+    return create_model("Section", __config__=ConfigDict(extra="forbid"), section=(model, ...))
 
 
 class ConfigError(ValueError):
@@ -251,11 +340,22 @@ def build_config(base: dict[str, Any] | None = None, sets: Sequence[str] = (), *
     except OverrideError as error:
         raise ConfigError(str(error)) from error
     data.update({k: v for k, v in overrides.items() if v is not None})
-    data = with_task_presets(data)
     try:
-        return RunConfig.model_validate(data)
+        return resolved(RunConfig.model_validate(data))
     except ValidationError as error:
         raise ConfigError(format_validation_error(error)) from error
+
+
+def resolved(config: RunConfig) -> RunConfig:
+    """`config` with its algorithm's run-dependent defaults filled in (COPOS: total_steps), as config.yaml holds it."""
+    builder, section = config.algorithm, config.algo_settings
+    new = builder.resolve(section, config.steps)
+    if new == section:
+        return config
+    if builder.section in type(config).model_fields:
+        return config.model_copy(update={builder.section: new})
+    dumped = TypeAdapter(builder.config).dump_python(new, mode="json")
+    return config.model_copy(update={"plugin_sections": {**config.plugin_sections, builder.section: dumped}})
 
 
 def load_config(path: Path | None, sets: Sequence[str] = (), **overrides: Any) -> RunConfig:

@@ -29,8 +29,9 @@ def test_sigkill_the_scheduler_mid_run_it_is_restarted_and_counts_stay_exact(tmp
     config = tmp_path / "run.yaml"
     config.write_text(yaml.safe_dump({
         "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "steps": STEPS, "actors": 2, "envs_per_actor": ENVS,
-        "chunk_rows": 16, "mixing_interval_s": 0.2, "sac_iteration_updates": 200, "sac_max_ahead_steps": MAX_AHEAD,
-        "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": STARTS},
+        "chunk_rows": 16, "mixing_interval_s": 0.2,
+        "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": STARTS, "iteration_updates": 200,
+                "max_ahead_steps": MAX_AHEAD},
     }))
     launcher = subprocess.Popen(train_command("--config", str(config), "--run-dir", str(run_dir)),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)

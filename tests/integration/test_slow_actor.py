@@ -1,6 +1,6 @@
 """One actor ten times slower than the others (`pogrl actor --slowdown 10`, real processes over real
 Zenoh): SAC keeps its update-to-data ratio and, paced by the scheduler's credits, never lets the data
-run more than `sac_max_ahead_steps` (plus less than one step at the budget's end) ahead of the updates,
+run more than `sac.max_ahead_steps` (plus less than one step at the budget's end) ahead of the updates,
 with one actor or three; on-policy learners accept nothing over `max_policy_lag`."""
 
 from __future__ import annotations
@@ -26,8 +26,9 @@ from tests.integration.processes import pogrl_command, stop_all, wait_for
 ACTORS, ENVS, CHUNK_ROWS = 3, 2, 16
 SLOW = "actor-2"
 SAC: dict[str, Any] = {
-    "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "steps": 1000, "sac_iteration_updates": 200,
-    "sac_max_ahead_steps": 100, "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": 200}}
+    "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "steps": 1000,
+    "sac": {"hidden": [16, 16], "batch_size": 32, "learning_starts": 200, "iteration_updates": 200,
+            "max_ahead_steps": 100}}
 PPO: dict[str, Any] = {
     "task": "cartpole", "algo": "ppo", "obs": "full", "steps": 2048, "max_policy_lag": 1,
     "ppo": {"batch_steps": 512, "minibatches": 4, "epochs": 1}}
@@ -119,7 +120,7 @@ def assert_much_slower(log: ChunkLog, factor: int) -> None:
 @pytest.mark.parametrize("actors", [pytest.param(1, marks=pytest.mark.slow), ACTORS])  # 1: for comparison
 def test_sac_keeps_its_update_to_data_ratio_with_a_slow_actor(tmp_path: Path, actors: int) -> None:
     records, summary, log, reports = run_with_a_slow_actor(tmp_path, SAC, actors)
-    starts, max_ahead = SAC["sac"]["learning_starts"], SAC["sac_max_ahead_steps"]
+    starts, max_ahead = SAC["sac"]["learning_starts"], SAC["sac"]["max_ahead_steps"]
     bound = max_ahead + ENVS - 1  # credits: the window, plus less than one step at the budget's end; not K
     ahead = [r["global_samples"] - starts - r["updates"] for r in records]  # updates_per_step 1
     # every report is one instant: sample_limit = learning_starts + max_ahead + updates while below the budget

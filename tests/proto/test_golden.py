@@ -33,6 +33,7 @@ from pogrl.proto import (
     PolicySpec,
     PolicyWeights,
     SampleReport,
+    ScheduleSpec,
     Stats,
     TrajectoryChunk,
     encode,
@@ -159,7 +160,7 @@ def test_every_message_type_has_a_golden_file() -> None:
 
 
 def test_every_reachable_type_and_field_is_in_a_golden_file() -> None:
-    assert {ActorCredit, ActorAccepted, PolicySpec, NDArray} <= REACHABLE  # the walk finds the nested types
+    assert {ActorCredit, ActorAccepted, PolicySpec, ScheduleSpec, NDArray} <= REACHABLE  # the nested types
     carried: dict[type[msgspec.Struct], set[str]] = {}
     for message in EXPECTED.values():
         for struct in _structs_in(message):
@@ -269,6 +270,18 @@ def test_plain_msgpack_mixing_state() -> None:
         bytes.fromhex("a9") + b"p_partial" + bytes.fromhex("cb 3fd0000000000000")
         in (GOLDEN / "mixing_state.msgpack").read_bytes()
     )
+
+
+def test_plain_msgpack_mixing_state_schedules() -> None:
+    assert _raw("mixing_state_schedule_step")["schedule"] == {"kind": "StepSchedule", "from_iteration": 7,
+                                                              "n_mix": 500000, "levels": 4}
+    assert _raw("mixing_state_schedule_exponential")["schedule"] == {"kind": "ExponentialSchedule",
+                                                                     "from_iteration": 0, "n_mix": 500000,
+                                                                     "rate": -2.5}
+    assert _raw("mixing_state_schedule_table")["schedule"]["points"] == [[0, 0.0], [10000, 0.25], [500000, 1.0]]
+    assert _raw("mixing_state_schedule_constant")["schedule"] == {"kind": "ConstantSchedule", "from_iteration": 3,
+                                                                  "value": 1.0}
+    assert "schedule" not in _raw("mixing_state")  # a scheduler older than minor 7
 
 
 def test_plain_msgpack_policy_weights() -> None:
@@ -442,6 +455,7 @@ def test_docs_list_the_common_header_and_nested_types() -> None:
     assert DOC_TABLES["PolicySpec"] == _fields(PolicySpec)
     assert DOC_TABLES["ActorCredit"] == _fields(ActorCredit)
     assert DOC_TABLES["ActorAccepted"] == _fields(ActorAccepted)
+    assert DOC_TABLES["ScheduleSpec"] == _fields(ScheduleSpec)
     assert DOC_TABLES["Arrays"] == _fields(NDArray)
 
 

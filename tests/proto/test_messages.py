@@ -256,7 +256,7 @@ def test_not_a_map_is_schema(value: object) -> None:
 def test_missing_required_field(stem: str) -> None:
     message = G.golden_messages()[stem]
     optional = {"args", "issued_by", "counters", "policy_state", "credits", "sample_limit", "actors",
-                "iteration_start_samples", "epoch"}
+                "iteration_start_samples", "epoch", "schedule"}
     for field in message.__struct_fields__:
         if field in optional:
             continue

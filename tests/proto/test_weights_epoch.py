@@ -13,8 +13,8 @@ from tests.proto.golden_loader import load_golden
 G = load_golden()
 
 
-def test_minor_version_is_6() -> None:
-    assert PROTOCOL_MINOR == 6
+def test_minor_version_has_the_epoch() -> None:
+    assert PROTOCOL_MINOR >= 6
 
 
 def test_epoch_round_trips() -> None:

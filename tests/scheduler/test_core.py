@@ -12,11 +12,11 @@ from pogrl.scheduler import LinearSchedule, SchedulerCore, make_schedule
 
 def report(accepted: int, **fields: Any) -> SampleReport:
     values: dict[str, Any] = {
-        "iteration": 0, "policy_version": 0, "accepting": True, "done": False, "episodes": 0,
-        "return_last40": None, "dropped": {}, "duplicates": 0,
+        "learner_id": "learner", "iteration": 0, "policy_version": 0, "accepting": True, "done": False,
+        "episodes": 0, "return_last40": None, "dropped": {}, "duplicates": 0,
     }
     values.update(fields)
-    return SampleReport(v=PROTOCOL_MAJOR, run_id="run", learner_id="learner", accepted_samples=accepted, **values)
+    return SampleReport(v=PROTOCOL_MAJOR, run_id="run", accepted_samples=accepted, **values)
 
 
 def _core(target: int = 1000) -> SchedulerCore:

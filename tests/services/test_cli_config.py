@@ -89,10 +89,10 @@ def test_set_is_refused_with_resume(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("args", "choices"),
     [
-        (["train", "--algo", "dqn"], "'ppo', 'ppo-lstm', 'copos', 'trpo', 'sac'"),
+        (["train", "--algo", "dqn"], "known: ppo, ppo-lstm, copos, trpo, sac"),  # and any a plugin registers
         (["train", "--obs", "sometimes"], "'full', 'partial', 'guided'"),
         (["train", "--guided-mode", "both"], "'act', 'relabel'"),
-        (["config", "show", "--algo", "dqn"], "'ppo', 'ppo-lstm', 'copos', 'trpo', 'sac'"),
+        (["config", "show", "--algo", "dqn"], "known: ppo, ppo-lstm, copos, trpo, sac"),
         (["export", "--run-dir", ".", "--format", "tflite"], "'onnx', 'torchscript'"),
         (["eval", "--run-dir", ".", "--obs", "guided"], "'partial', 'full'"),
     ],
@@ -106,9 +106,9 @@ def test_a_value_outside_the_choices_is_refused_with_the_choices(args: list[str]
 @pytest.mark.parametrize(
     ("args", "shown"),
     [
-        (["train", "--help"], ["ppo|ppo-lstm|copos", "full|partial|guided", "act|relabel", "--set"]),
+        (["train", "--help"], ["ppo, ppo-lstm, copos", "full|partial|guided", "act|relabel", "--set"]),
         (["export", "--help"], ["onnx|torchscript"]),
-        (["config", "show", "--help"], ["ppo|ppo-lstm|copos", "--set"]),
+        (["config", "show", "--help"], ["ppo, ppo-lstm, copos", "--set"]),
     ],
 )
 def test_help_lists_the_choices(args: list[str], shown: list[str]) -> None:

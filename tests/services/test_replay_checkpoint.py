@@ -21,8 +21,9 @@ from tests.learner.test_off_policy import chunks, make
 
 SAC: dict[str, Any] = {
     "task": "gym:Pendulum-v1", "algo": "sac", "obs": "full", "actors": 1, "envs_per_actor": 2, "chunk_rows": 16,
-    "sac": {"hidden": [16, 16], "batch_size": 16, "learning_starts": 64, "buffer_size": 4000},
-    "sac_iteration_updates": 64, "sac_max_ahead_steps": 64, "mixing_interval_s": 0.05, "checkpoint_every": 2,
+    "sac": {"hidden": [16, 16], "batch_size": 16, "learning_starts": 64, "buffer_size": 4000, "iteration_updates": 64,
+            "max_ahead_steps": 64},
+    "mixing_interval_s": 0.05, "checkpoint_every": 2,
 }
 
 
@@ -42,7 +43,7 @@ def test_replay_round_trips_through_its_checkpoint_file(tmp_path: Path) -> None:
 
 
 def test_a_resumed_sac_run_keeps_its_replay(tmp_path: Path) -> None:
-    config = build_config({**SAC, "steps": 640, "replay_checkpoint_every": 4})
+    config = build_config({**SAC, "steps": 640, "sac": {**SAC["sac"], "replay_checkpoint_every": 4}})
     first = train_in_process(config, tmp_path)
     saved = load_checkpoint(tmp_path / REPLAY_FILE)
     state = load_checkpoint(tmp_path / CHECKPOINT_FILE)

@@ -108,7 +108,7 @@ def _delivers(bus: dict[str, ZenohBus], publisher: str, key: str, subscribers: l
     (LEARNER_USER, KEYS.report, [SCHEDULER_USER, API_USER, CONTROL_USER]),
     (LEARNER_USER, KEYS.learner_metrics, [API_USER]),
     (LEARNER_USER, KEYS.stats("learner", LEARNER_USER), [API_USER]),
-    (SCHEDULER_USER, KEYS.mixing, ["actor-1", API_USER, CONTROL_USER]),
+    (SCHEDULER_USER, KEYS.mixing, ["actor-1", LEARNER_USER, API_USER, CONTROL_USER]),  # the learner: the schedule
     (SCHEDULER_USER, KEYS.stats("scheduler", SCHEDULER_USER), [API_USER]),
     (API_USER, KEYS.command, [LEARNER_USER, SCHEDULER_USER, "actor-0", CONTROL_USER]),
     (CONTROL_USER, KEYS.command, [LEARNER_USER, SCHEDULER_USER, "robot-0", API_USER]),

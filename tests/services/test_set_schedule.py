@@ -1,4 +1,5 @@
-"""set_schedule over the bus: scheduler and learner take it from the next iteration; it is recorded."""
+"""set_schedule over the bus: the scheduler takes it from the next iteration, records it, and broadcasts it;
+the learner follows the broadcast."""
 
 from __future__ import annotations
 
@@ -11,8 +12,8 @@ from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, encode
 from pogrl.services.actor_service import ActorService
 from pogrl.services.bus import MemoryBus, MemoryHub
 from pogrl.services.launcher import Watch
-from pogrl.services.learner_service import CONFIG_HISTORY_FILE, LearnerService
-from pogrl.services.scheduler_service import SchedulerService
+from pogrl.services.learner_service import LearnerService
+from pogrl.services.scheduler_service import CONFIG_HISTORY_FILE, SchedulerService
 from pogrl.services.settings import build_config
 
 
@@ -21,8 +22,8 @@ def test_set_schedule_partial_mid_run(tmp_path: Path) -> None:
                            "envs_per_actor": 2, "chunk_rows": 16, "mixing_interval_s": 0.05,
                            "ppo": {"batch_steps": 256, "minibatches": 2, "epochs": 1}})
     hub, stop = MemoryHub(), threading.Event()
-    services = [SchedulerService(MemoryBus(hub), config), LearnerService(MemoryBus(hub), config, tmp_path),
-                ActorService(MemoryBus(hub), config, "actor-0", 0)]
+    services = [SchedulerService(MemoryBus(hub), config, run_dir=tmp_path),  # the history is the scheduler's
+                LearnerService(MemoryBus(hub), config, tmp_path), ActorService(MemoryBus(hub), config, "actor-0", 0)]
     threads = [threading.Thread(target=s.run, args=(stop,), daemon=True) for s in services]
     keys, control = Keys(config.run_id), MemoryBus(hub)
     watch = Watch(control, keys)

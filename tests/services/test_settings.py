@@ -32,7 +32,8 @@ from pogrl.services.settings import BusSettings, ConfigError, RunConfig, build_c
         ({"obs": "full", "n_mix": 10}, "n_mix"),
         ({"max_policy_lag": -1}, "max_policy_lag"),
         ({"max_policy_lag": "two"}, "max_policy_lag"),
-        ({"replay_checkpoint_every": -1}, "replay_checkpoint_every"),
+        ({"sac": {"replay_checkpoint_every": -1}}, "sac"),
+        ({"sac_max_ahead_steps": 10}, "sac.max_ahead_steps"),
         ({"algo": "trpo", "max_policy_lag": 1}, "max_policy_lag"),
     ],
 )

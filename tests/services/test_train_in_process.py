@@ -65,7 +65,7 @@ ALGORITHM_CASES = [
     ("copos", "gym:Pendulum-v1", {"copos": {"batch_steps": 64, "hidden": [8, 8], "vf_iters": 1}}),
     ("trpo", "cartpole", {"trpo": {"batch_steps": 64, "hidden": [8, 8], "vf_iters": 1}}),
     ("sac", "gym:Pendulum-v1", {"sac": {"hidden": [16, 16], "batch_size": 16, "learning_starts": 64,
-                                        "buffer_size": 2000}, "sac_iteration_updates": 32}),
+                                        "buffer_size": 2000, "iteration_updates": 32}}),
 ]
 
 

@@ -20,8 +20,9 @@ import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
 from torch.func import functional_call, jvp
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-from pogrl.learner.trust_region.flat import assign, flatten, unflatten
+from pogrl.learner.trust_region.flat import unflatten
 from pogrl.policy.networks import PolicyNet
 
 
@@ -65,11 +66,14 @@ class CompatiblePolicy(ABC):
 
     # --- flat vectors ---
     def get(self) -> torch.Tensor:
-        return torch.cat([flatten(self.beta_params), self.get_theta()])
+        if not self.beta_params:  # no hidden layers
+            return self.get_theta()
+        return torch.cat([parameters_to_vector(self.beta_params).detach(), self.get_theta()])
 
     def set(self, flat: torch.Tensor) -> None:
+        """The hidden layers' parameters become views of a copy of `flat`'s beta part (`vector_to_parameters`)."""
         theta, beta = self.split(flat)
-        assign(self.beta_params, beta)
+        vector_to_parameters(beta.detach().clone(), self.beta_params)
         self.set_theta(theta)
 
     def split(self, flat: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -104,10 +108,10 @@ class DiscreteCompatible(CompatiblePolicy):
         self.theta_len = self.head.weight.numel() + self.head.bias.numel()
 
     def get_theta(self) -> torch.Tensor:
-        return flatten([self.head.weight, self.head.bias])
+        return parameters_to_vector([self.head.weight, self.head.bias]).detach()
 
     def set_theta(self, theta: torch.Tensor) -> None:
-        assign(list(self.head.parameters()), theta)
+        vector_to_parameters(theta.detach().clone(), [self.head.weight, self.head.bias])
 
     def logits(self, flat: torch.Tensor, inputs: torch.Tensor) -> torch.Tensor:
         theta, beta = self.split(flat)

@@ -8,17 +8,13 @@ gradients), the temperature gradient is written in closed form, and one fused Ad
 everything. Then the targets move by polyak averaging. (SB3 steps the critics before computing the
 actor loss; the difference is one step of critic lag in the actor's gradient.) The twin critics are
 one fused module (`QEnsemble`) and the diagnostics leave the graph in one call.
-
-On the CPU the losses and gradients come from `ManualGradients` (explicit matmuls into reused
-buffers, the gradients written into `.grad`, no autograd graph); on other devices from one
-autograd backward over the same losses (`_autograd_losses`; tests pin the two to each other).
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -26,12 +22,18 @@ import torch
 from pogrl.learner.replay import ReplayBatch, ReplayBuffer, ReplayMode
 from pogrl.learner.sac.config import SACConfig
 from pogrl.learner.sac.learning import actor_loss, critic_loss, critic_target, polyak_update, temperature_grad
-from pogrl.learner.sac.manual import Losses, ManualGradients
 from pogrl.learner.sac.networks import QEnsemble, policy_spec, squashed_policy
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
 DIAGNOSTICS = ("loss/critic", "loss/actor", "loss/alpha", "sac/alpha", "sac/q_mean", "sac/entropy")
+
+
+class Losses(NamedTuple):
+    critic: torch.Tensor  # critic_loss, scalar
+    actor: torch.Tensor  # actor_loss, scalar
+    q: torch.Tensor  # Q(s, a) of the batch's actions, [members, n]
+    log_probs: torch.Tensor  # log pi(a|s) of the reparameterised actions, [n]
 
 
 def _adam(params: list[torch.Tensor], lr: float) -> torch.optim.Adam:
@@ -76,7 +78,6 @@ class SAC:
         self._target = self.critic_target.params()
         self._frozen = [t.detach() for t in self._online]  # share storage: always the current weights
         self._noise = torch.empty(0)
-        self._manual = ManualGradients(self.policy, self.critic, self.critic_target, config.activation, config.gamma)
 
     def to(self, device: torch.device | str) -> SAC:
         """Move networks, targets, temperature, optimiser state and noise generator to `device` (in place).
@@ -131,10 +132,7 @@ class SAC:
         """One gradient step of critics, policy and temperature; returns the diagnostics named in DIAGNOSTICS."""
         noise = self.draw_noise(len(batch))
         alpha = self.log_alpha.detach().exp()
-        if self.log_alpha.device.type == "cpu":
-            losses = self._manual(batch, noise, alpha)  # writes the gradients itself
-        else:
-            losses = self._autograd_losses(batch, noise, alpha)
+        losses = self._losses_and_grads(batch, noise, alpha)
         self.log_alpha.grad = temperature_grad(losses.log_probs, self.target_entropy)
         self.optimizer.step()
         self.num_updates += 1
@@ -147,8 +145,8 @@ class SAC:
                                   -mean_log_prob]).tolist()
         return dict(zip(DIAGNOSTICS, values, strict=True))
 
-    def _autograd_losses(self, batch: ReplayBatch, noise: torch.Tensor, alpha: torch.Tensor) -> Losses:
-        """The losses of `learning` and one backward pass for their gradients (the path off the CPU)."""
+    def _losses_and_grads(self, batch: ReplayBatch, noise: torch.Tensor, alpha: torch.Tensor) -> Losses:
+        """The losses of `learning`, and their gradients in `.grad` by one backward pass."""
         n = len(batch)
         target = critic_target(self.policy, self.critic_target, batch.next_inputs, batch.critic_next_inputs,
                                batch.rewards, batch.terminated, alpha, self.config.gamma, noise[n:])

@@ -40,13 +40,22 @@ class SACConfig:
     p_partial), full or partial (pogrl.learner.replay)."""
     critic_view: CriticView = "same"
     """same: the Q networks see the actor's view; full: an asymmetric critic, they see the full-view history."""
+    iteration_updates: int = 1000
+    """Updates per learner iteration: a weights broadcast and a metrics record."""
+    max_ahead_steps: int = 1000
+    """The data's most environment steps ahead of the updates it calls for (the actors' credits)."""
+    replay_checkpoint_every: int = 0
+    """Learner iterations between replay-buffer checkpoints (replay.pt, restored by --resume); 0: the replay is
+    not saved and refills on resume."""
 
     def __post_init__(self) -> None:
-        for name in ("batch_size", "buffer_size", "target_update_interval"):
+        for name in ("batch_size", "buffer_size", "target_update_interval", "iteration_updates", "max_ahead_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be at least 1")
         if not self.hidden or min(self.hidden) < 1:
             raise ValueError(f"hidden must be positive widths, got {self.hidden}")
+        if self.replay_checkpoint_every < 0:
+            raise ValueError("replay_checkpoint_every must be >= 0")
         if self.learning_starts < 0 or self.updates_per_step <= 0:
             raise ValueError("learning_starts must be >= 0 and updates_per_step > 0")
         if not (0.0 < self.tau <= 1.0) or not (0.0 <= self.gamma <= 1.0):

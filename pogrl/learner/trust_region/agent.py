@@ -49,6 +49,9 @@ class TrustRegionSettings(Protocol):
     @property
     def vf_minibatch(self) -> int: ...
 
+    @property
+    def value_fit(self) -> Literal["numpy", "torch"]: ...
+
 
 class TrustRegionAgent(ABC):
     """Subclasses supply `policy_step` (and extra state); the value network is fitted afterwards.
@@ -70,7 +73,6 @@ class TrustRegionAgent(ABC):
         self.gamma = settings.gamma
         self.gae_lambda = settings.gae_lambda
         self.rejected_steps = 0
-        self.numpy_value_fit = True  # False: the value fit in torch (the same steps, slower; benchmarks compare)
 
     @abstractmethod
     def policy_step(self, batch: RolloutBatch) -> dict[str, float]:
@@ -97,7 +99,7 @@ class TrustRegionAgent(ABC):
             value_inputs = self.input_stats.value_inputs(value_inputs)
         info["loss/value"] = fit_value(self.value, self.value_optimizer, value_inputs, batch.returns,
                                        self.settings.vf_iters, self.settings.vf_minibatch, generator,
-                                       use_numpy=self.numpy_value_fit)
+                                       use_numpy=self.settings.value_fit == "numpy")
         info["time/value_s"] = time.perf_counter() - started
         info["trust/rejected_total"] = float(self.rejected_steps)
         return info

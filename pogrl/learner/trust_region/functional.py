@@ -5,8 +5,9 @@ from __future__ import annotations
 import torch
 from torch.distributions import Categorical, Distribution, Independent, Normal
 from torch.func import functional_call
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-from pogrl.learner.trust_region.flat import assign, flatten, unflatten
+from pogrl.learner.trust_region.flat import unflatten
 from pogrl.policy.networks import PolicyNet
 
 
@@ -23,10 +24,11 @@ class FlatPolicy:
         self.shapes = [p.shape for p in self.params]
 
     def get(self) -> torch.Tensor:
-        return flatten(self.params)
+        return parameters_to_vector(self.params).detach()
 
     def set(self, flat: torch.Tensor) -> None:
-        assign(self.params, flat)
+        """The parameters become views of a copy of `flat` (`vector_to_parameters` rebinds their `.data`)."""
+        vector_to_parameters(flat.detach().clone(), self.params)
 
     def distribution(self, flat: torch.Tensor, inputs: torch.Tensor) -> Distribution:
         tensors = dict(zip(self.names, unflatten(flat, self.shapes), strict=True))

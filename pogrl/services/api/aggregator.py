@@ -90,22 +90,27 @@ class ProcessRecord:
 
 @dataclass(frozen=True)
 class ActorView:
+    """One actor in the status (and the API's status response: the same class)."""
+
     id: str
     host: str
     pid: int
     alive: bool
-    last_seen: float | None
+    last_seen: float | None  # seconds since the epoch
     policy_version: int
     steps: int
     restarts: int
-    policy_lag: int
+    policy_lag: int  # versions behind the learner
     steps_per_s: float
-    credit_granted: int | None = None  # off-policy credit pacing: the actor's cumulative grant (MixingState)
-    credit_spent: int | None = None  # of it, what the actor counts as spent (its Stats)
+    credit_granted: int | None = None  # off-policy: samples this actor id may have stepped (its credit grant)
+    credit_spent: int | None = None  # off-policy: of them, what the actor has stepped (its last Stats)
 
 
 @dataclass(frozen=True)
 class Snapshot:
+    """The run's status. Its fields are the API's status response too (`schemas.StatusResponse` derives
+    from this class): a field added here appears in both."""
+
     run_id: str
     task: str
     algo: str
@@ -124,15 +129,15 @@ class Snapshot:
     updates_per_s: float
     episodes: int
     return_last40: float | None
-    return_last40_by_view: dict[str, float | None]
+    return_last40_by_view: dict[str, float | None]  # full, mixed, partial: episodes by the views acted on
     rejected: dict[str, int]
-    dropped: dict[str, int]
+    dropped: dict[str, int]  # chunks the learner did not train on, by reason (policy_lag, not_accepting, ...)
     duplicates: int
     policy_lag: dict[str, float | None]  # mean and max versions behind of the samples the learner last accepted
-    restarts: int  # actor restarts seen, all actors
+    restarts: int  # actor restarts seen, all actors (each actor's own count is in `actors`)
     actors: list[ActorView]
-    processes: dict[str, int]
-    messages: dict[str, int]
+    processes: dict[str, int]  # processes publishing Stats, by role
+    messages: dict[str, int]  # bus messages this API has seen, by channel
     last_message: float | None
     time: float
 

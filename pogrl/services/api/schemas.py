@@ -6,6 +6,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from pogrl.services.api.aggregator import Snapshot
+
 # -- requests ------------------------------------------------------------------------------------
 
 
@@ -71,21 +73,6 @@ class ReadyResponse(BaseModel):
     learner_seen: bool  # a SampleReport has arrived
 
 
-class ActorResponse(BaseModel):
-    id: str
-    host: str
-    pid: int
-    alive: bool
-    last_seen: float | None  # seconds since the epoch
-    policy_version: int
-    steps: int
-    restarts: int
-    policy_lag: int  # versions behind the learner
-    steps_per_s: float
-    credit_granted: int | None = None  # off-policy: samples this actor id may have stepped (its credit grant)
-    credit_spent: int | None = None  # off-policy: of them, what the actor has stepped (its last Stats)
-
-
 class ReturnsByView(BaseModel):
     full: float | None  # episodes acted entirely on the full view
     mixed: float | None
@@ -99,35 +86,13 @@ class PolicyLag(BaseModel):
     max: int | None
 
 
-class StatusResponse(BaseModel):
-    run_id: str
-    task: str
-    algo: str
-    obs: str
+class StatusResponse(BaseModel, Snapshot):
+    """The aggregator's Snapshot as the API sends it: the same fields (pydantic reads them from the dataclass),
+    with the phase's values and the two maps' keys spelled out for the schema."""
+
     phase: Literal["unknown", "waiting", "training", "done"]
-    paused: bool
-    global_samples: int
-    target_samples: int
-    iteration: int
-    policy_version: int
-    p_partial: float | None
-    n_mix: int | None
-    schedule: str
-    env_steps_per_s: float
-    samples_per_s: float
-    updates_per_s: float
-    episodes: int
-    return_last40: float | None
-    return_last40_by_view: ReturnsByView
-    rejected: dict[str, int]
-    dropped: dict[str, int]  # chunks the learner did not train on, by reason (policy_lag, not_accepting, ...)
-    duplicates: int
-    policy_lag: PolicyLag
-    restarts: int  # actor restarts seen, all actors (each actor's own count is in `actors`)
-    actors: list[ActorResponse]
-    processes: dict[str, int]  # processes publishing Stats, by role
-    last_message: float | None
-    time: float
+    return_last40_by_view: ReturnsByView  # type: ignore[assignment]  # the typed form of the snapshot's map
+    policy_lag: PolicyLag  # type: ignore[assignment]  # the typed form of the snapshot's map
 
 
 class MetricsResponse(BaseModel):

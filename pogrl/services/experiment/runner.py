@@ -8,8 +8,8 @@ after another with `train_in_process` in this process (tests, debugging).
 A cell is finished when its directory holds summary.json and a config.yaml equal to the cell's
 config; finished cells are skipped. An incomplete one is started again from scratch, or with
 `resume` from its checkpoint.pt (a SAC run only when its replay.pt was saved too, see
-`replay_checkpoint_every`; without it the run restarts). A finished run whose config no longer matches the grid is moved
-aside to `seed-N.stale-K` (nothing is deleted that finished) and run again.
+`sac.replay_checkpoint_every`; without it the run restarts). A finished run whose config no longer matches the
+grid is moved aside to `seed-N.stale-K` (nothing is deleted that finished) and run again.
 """
 
 from __future__ import annotations

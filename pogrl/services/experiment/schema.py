@@ -10,6 +10,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from pogrl.learner import registry
 from pogrl.services.settings import format_validation_error
 
 _NAME = re.compile(r"^[A-Za-z0-9_.\-]{1,48}$")
@@ -27,7 +28,7 @@ class _Frozen(BaseModel):
 
 class Axes(_Frozen):
     tasks: list[str] = Field(min_length=1)  # task ids (pogrl train --task)
-    algos: list[Literal["ppo", "ppo-lstm", "copos", "trpo", "sac"]] = Field(min_length=1)
+    algos: list[str] = Field(min_length=1)  # algorithm names (pogrl.learner.registry; plugins: the base config's)
     obs: list[ObsSetting] = Field(min_length=1)
     seeds: list[int] | int = 1  # explicit seeds, or a count n meaning seeds 0..n-1
 
@@ -38,6 +39,14 @@ class Axes(_Frozen):
         if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
             raise ValueError("seeds must be a positive count or a list of distinct non-negative seeds")
         return value
+
+    @field_validator("algos")
+    @classmethod
+    def _known(cls, values: list[str]) -> list[str]:
+        unknown = [name for name in values if name not in registry.names()]
+        if unknown:
+            raise ValueError(f"unknown algorithm {', '.join(map(repr, unknown))}; known: {', '.join(registry.names())}")
+        return values
 
     @field_validator("tasks", "algos", "obs")
     @classmethod
@@ -95,6 +104,16 @@ class GridConfig(_Frozen):
         if not _NAME.fullmatch(value):
             raise ValueError(f"{value!r}: an experiment name is 1-48 of A-Z a-z 0-9 _ . -")
         return value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _plugins(cls, data: Any) -> Any:
+        """The base config's plugins, imported before the axes name their algorithms."""
+        plugins = data.get("base", {}).get("plugins") if isinstance(data, dict) and isinstance(
+            data.get("base"), dict) else None
+        if isinstance(plugins, list) and all(isinstance(p, str) for p in plugins):
+            registry.load_plugins(plugins)
+        return data
 
     @model_validator(mode="after")
     def _check(self) -> GridConfig:

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import copy
+from typing import Any
 
 import pytest
 import torch
 from torch import nn
 
+from pogrl.learner.copos import COPOS, COPOSConfig
+from pogrl.learner.trpo import TRPO, TRPOConfig
 from pogrl.learner.trust_region import fit_value
+from pogrl.learner.trust_region import value as value_module
 from pogrl.learner.trust_region.numpy_regression import adam_settings, mlp_layers
+from pogrl.policy.history import HistoryLayout
 from pogrl.policy.networks import ValueNet
+from tests.learner.copos.helpers import own_batch
 
 
 def _problem(activation: str, seed: int = 0) -> tuple[ValueNet, torch.Tensor, torch.Tensor]:
@@ -96,3 +102,35 @@ def test_a_module_the_numpy_path_does_not_know_still_fits() -> None:
     before = (value(inputs) - targets).pow(2).mean().item()
     fit_value(value, optimizer, inputs, targets, epochs=20, minibatch=32, generator=gen)
     assert (value(inputs) - targets).pow(2).mean().item() < 0.5 * before
+
+
+@pytest.mark.parametrize("algo", ["copos", "trpo"])
+def test_the_config_field_value_fit_picks_the_fit(algo: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """value_fit is a config field of COPOS and TRPO; both settings take the same update."""
+    layout = HistoryLayout(obs_dim=3, action_dim=2, discrete=False, length=2)
+    numpy_calls: list[int] = []
+    real = value_module.fit_mlp_numpy
+
+    def counted(*args: Any, **kwargs: Any) -> float:
+        numpy_calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(value_module, "fit_mlp_numpy", counted)
+    agents = []
+    for fit in ("torch", "numpy"):
+        torch.manual_seed(0)
+        agents.append(COPOS(layout, COPOSConfig(batch_steps=200, total_steps=2000, value_fit=fit)) if algo == "copos"
+                      else TRPO(layout, TRPOConfig(batch_steps=200, value_fit=fit)))
+    inputs = torch.randn(200, layout.input_dim, generator=torch.Generator().manual_seed(3))
+    batch = own_batch(agents[0].policy, inputs, seed=4)
+    infos = []
+    for agent in agents:
+        before = len(numpy_calls)
+        infos.append(agent.update(batch, torch.Generator().manual_seed(5)))
+        assert len(numpy_calls) - before == (1 if agent.settings.value_fit == "numpy" else 0)
+    assert infos[0]["loss/value"] == pytest.approx(infos[1]["loss/value"], rel=1e-4)
+    _assert_same(agents[0].value, agents[1].value, agents[0].value_optimizer, agents[1].value_optimizer)
+    with pytest.raises(ValueError, match="value_fit"):
+        COPOSConfig(value_fit="jax")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="value_fit"):
+        TRPOConfig(value_fit="jax")  # type: ignore[arg-type]

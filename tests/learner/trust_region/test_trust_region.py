@@ -5,15 +5,14 @@ from __future__ import annotations
 
 import pytest
 import torch
+from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from pogrl.learner.trust_region import (
     FlatPolicy,
-    assign,
     backtracking_line_search,
     conjugate_gradient,
     fisher_vector_product,
     fit_value,
-    flatten,
     mean_kl,
     old_distribution,
     standardize,
@@ -80,14 +79,25 @@ def test_flat_policy_is_the_policy_net_as_a_function_of_one_vector(kind: str) ->
     assert [name for name, _ in policy.named_parameters()] == flat.names
 
 
-def test_flatten_unflatten_assign_round_trip() -> None:
+def test_flat_policy_set_copies_the_vector() -> None:
+    """vector_to_parameters makes the parameters views of the vector it gets: set hands it a copy."""
+    flat = FlatPolicy(_policy("gaussian"))
+    vector = flat.get() + 0.1
+    flat.set(vector)
+    vector.zero_()
+    assert flat.get().abs().min() > 0
+
+
+def test_unflatten_is_the_inverse_of_torchs_flat_vectors() -> None:
     params = [torch.nn.Parameter(torch.randn(2, 3)), torch.nn.Parameter(torch.randn(4))]
-    vector = flatten(params)
+    vector = parameters_to_vector(params).detach()
     assert vector.shape == (10,)
     parts = unflatten(vector * 2, [p.shape for p in params])
     assert [p.shape for p in parts] == [torch.Size([2, 3]), torch.Size([4])]
-    assign(params, vector * 2)
-    torch.testing.assert_close(flatten(params), vector * 2)
+    for part, param in zip(parts, params, strict=True):
+        torch.testing.assert_close(part, param.detach() * 2)
+    vector_to_parameters(vector * 2, params)
+    torch.testing.assert_close(parameters_to_vector(params), vector * 2)
     with pytest.raises(ValueError, match="entries"):
         unflatten(torch.zeros(9), [p.shape for p in params])
 

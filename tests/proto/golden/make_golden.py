@@ -37,6 +37,7 @@ from pogrl.proto import (  # noqa: E402
     PolicySpec,
     PolicyWeights,
     SampleReport,
+    ScheduleSpec,
     Stats,
     TrajectoryChunk,
     encode,
@@ -111,6 +112,20 @@ def mixing_state_with_credits(run_id: str = RUN) -> MixingState:
         "actor-0": ActorCredit(granted=12400, accepted=12200, seen_below=1700000000000042),
         "actor-1": ActorCredit(granted=96, accepted=88, seen_below=0),
     })
+
+
+SCHEDULES: dict[str, ScheduleSpec] = {  # MixingState.schedule (minor 7): between them, every ScheduleSpec field
+    "step": ScheduleSpec(kind="StepSchedule", from_iteration=7, n_mix=500000, levels=4),
+    "exponential": ScheduleSpec(kind="ExponentialSchedule", from_iteration=0, n_mix=500000, rate=-2.5),
+    "table": ScheduleSpec(kind="TableSchedule", from_iteration=7, points=[(0, 0.0), (10000, 0.25), (500000, 1.0)]),
+    "constant": ScheduleSpec(kind="ConstantSchedule", from_iteration=3, value=1.0),
+}
+
+
+def mixing_state_with_schedule(kind: str, run_id: str = RUN) -> MixingState:
+    """The plain MixingState carrying the schedule the scheduler holds (minor 7): the run's own
+    (from_iteration 0) or one a set_schedule asked for, applying from a learner iteration."""
+    return msgspec.structs.replace(mixing_state(run_id), schedule=SCHEDULES[kind])
 
 
 def policy_weights(run_id: str = RUN) -> PolicyWeights:
@@ -266,6 +281,10 @@ def golden_messages() -> dict[str, Message]:
         "trajectory_chunk_recurrent": recurrent_chunk(),
         "mixing_state": mixing_state(),
         "mixing_state_credits": mixing_state_with_credits(),
+        "mixing_state_schedule_step": mixing_state_with_schedule("step"),
+        "mixing_state_schedule_exponential": mixing_state_with_schedule("exponential"),
+        "mixing_state_schedule_table": mixing_state_with_schedule("table"),
+        "mixing_state_schedule_constant": mixing_state_with_schedule("constant"),
         "policy_weights": policy_weights(),
         "policy_weights_squashed": squashed_policy_weights(),
         "policy_weights_recurrent": recurrent_policy_weights(),

@@ -206,4 +206,5 @@ def test_the_rocksample_5_7_grid_is_the_4_4_grid_on_the_larger_board_at_the_pape
         twin = small[cell.method, cell.seed]
         assert (cell.task, cell.config.steps) == ("rocksample-5-7", 10_000_000)
         ours, theirs = cell.config.model_dump(), twin.config.model_dump()
-        assert {key for key in ours if ours[key] != theirs[key]} == {"run_id", "task", "steps"}
+        assert {key for key in ours if ours[key] != theirs[key]} <= {"run_id", "task", "steps", "copos"}
+        assert ours["copos"] | {"total_steps": 0} == theirs["copos"] | {"total_steps": 0}  # COPOS plans its budget

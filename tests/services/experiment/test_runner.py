@@ -75,7 +75,7 @@ def test_an_incomplete_sac_cell_resumes_only_with_its_replay_saved(tmp_path: Pat
     sac = {"tasks": ["gym:Pendulum-v1"], "algos": ["sac"], "obs": ["partial"], "seeds": 1}
     for every, saved, expected in [(0, False, CellState.RESTART), (5, False, CellState.RESTART),
                                    (5, True, CellState.RESUME)]:
-        grid = parse_grid({"name": f"sac-{every}", "base": {"steps": 200, "replay_checkpoint_every": every},
+        grid = parse_grid({"name": f"sac-{every}", "base": {"steps": 200, "sac": {"replay_checkpoint_every": every}},
                            "axes": sac})
         (cell,) = expand(grid, check=False)
         out = tmp_path / f"{every}-{saved}"

@@ -22,8 +22,8 @@ router = APIRouter(prefix="/api/v1", tags=["control"], responses=_ERRORS)
 
 @router.post("/control", response_model=ControlResponse, status_code=202, dependencies=[Depends(require_control)])
 def control(ctx: Ctx, request: Annotated[ControlRequest, Body()]) -> ControlResponse:
-    """Publish a Command: the scheduler pauses, resumes and stops; set_schedule and checkpoint go to
-    the scheduler and learner, which apply a schedule change from the next iteration."""
+    """Publish a Command: the scheduler pauses, resumes, stops and takes set_schedule (from the learner's next
+    iteration, broadcast to the learner); checkpoint and stop go to the learner too."""
     args: dict[str, str | int | float | bool] = {}
     if isinstance(request, SetScheduleRequest):
         if request.n_mix is not None:

@@ -117,10 +117,10 @@ sac:
   target_entropy: null
   replay_mode: insert
   critic_view: same
-sac_iteration_updates: 1000
-sac_max_ahead_steps: 1000
+  iteration_updates: 1000
+  max_ahead_steps: 1000
+  replay_checkpoint_every: 0
 max_policy_lag: null
-replay_checkpoint_every: 0
 bus:
   mode: client
   connect: []

@@ -1,0 +1,31 @@
+"""SAC in the algorithm registry."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pogrl.learner.registry import AgentContext, AlgorithmBuilder, Constraint, RunFacts
+from pogrl.learner.sac.agent import SAC
+from pogrl.learner.sac.config import SACConfig
+from pogrl.learner.sac.networks import policy_spec
+from pogrl.policy.history import HistoryLayout
+from pogrl.proto import PolicySpec
+
+
+def sac_policy_spec(config: SACConfig, layout: HistoryLayout) -> PolicySpec:
+    return policy_spec(layout, config)
+
+
+def _build(config: SACConfig, context: AgentContext) -> Any:
+    return SAC(context.layout, config, context.action_low, context.action_high, seed=context.seed)
+
+
+def _continuous(facts: RunFacts) -> bool:
+    return facts.discrete is not True
+
+
+BUILDER = AlgorithmBuilder(
+    name="sac", section="sac", config=SACConfig, family="off-policy", policy_spec=sac_policy_spec, build=_build,
+    constraints=(Constraint(_continuous, "sac supports continuous actions only; this task's are discrete"),),
+    summary="soft actor-critic on a rolling replay that keeps both views",
+)

@@ -1,0 +1,21 @@
+"""TRPO in the algorithm registry."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pogrl.learner.registry import AgentContext, AlgorithmBuilder
+from pogrl.learner.trpo.agent import TRPO
+from pogrl.learner.trpo.config import TRPOConfig
+from pogrl.learner.trust_region.builder import mujoco_batch_preset, no_policy_lag, trust_region_policy_spec
+
+
+def _build(config: TRPOConfig, context: AgentContext) -> Any:
+    return TRPO(context.layout, config)
+
+
+BUILDER = AlgorithmBuilder(
+    name="trpo", section="trpo", config=TRPOConfig, family="on-policy", policy_spec=trust_region_policy_spec,
+    build=_build, constraints=(no_policy_lag("trpo"),), presets={"mujoco": mujoco_batch_preset()},
+    summary="trust-region policy optimisation (a KL bound, natural gradient, line search)",
+)

@@ -1,0 +1,30 @@
+"""What COPOS and TRPO share in the algorithm registry: their policy spec, constraint and MuJoCo preset."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pogrl.learner.registry import Constraint, Preset, RunFacts
+from pogrl.learner.trust_region.networks import policy_spec
+from pogrl.policy.history import HistoryLayout
+from pogrl.proto import PolicySpec
+
+MASKED_MUJOCO_GROUP = "masked-mujoco"  # a task group (pogrl/services/presets.py names its tasks)
+
+
+def trust_region_policy_spec(config: Any, layout: HistoryLayout) -> PolicySpec:
+    return policy_spec(layout, config.hidden, config.activation, config.obs_norm)
+
+
+def _no_policy_lag(facts: RunFacts) -> bool:
+    return not facts.max_policy_lag
+
+
+def no_policy_lag(name: str) -> Constraint:
+    return Constraint(_no_policy_lag, f"max_policy_lag must be 0 for {name}: its trust region takes the current "
+                                      "policy as the one that acted the batch")
+
+
+def mujoco_batch_preset(**extra: Any) -> Preset:
+    return Preset(tasks=frozenset({MASKED_MUJOCO_GROUP}), fields={"batch_steps": 2000, **extra},
+                  why="the paper's supplementary table: batches of 2000 steps on the MuJoCo tasks")
