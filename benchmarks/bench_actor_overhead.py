@@ -111,14 +111,14 @@ class Sink:
         self.key = Keys(RUN).chunk("bench")
         self._process: Any = None
         if kind == "memory":
-            from pogrl.services.bus import MemoryBus, MemoryHub
+            from pogrl.services.bus.memory import MemoryBus, MemoryHub
 
             hub = MemoryHub()
             self.bus: Any = MemoryBus(hub)
             self.subscription = MemoryBus(hub).subscribe(Keys(RUN).all_chunks)
         else:
-            from pogrl.services.settings import BusSettings
-            from pogrl.services.zenoh_bus import ZenohBus
+            from pogrl.services.bus.zenoh_bus import ZenohBus
+            from pogrl.services.config.settings import BusSettings
 
             port = _free_port()
             endpoint = f"tcp/127.0.0.1:{port}"
@@ -156,8 +156,8 @@ def _zenoh_sink(endpoint: str, ready: Any) -> None:
     """A subscriber process that only receives (the learner's side is bench_bus.py)."""
     import threading
 
-    from pogrl.services.settings import BusSettings
-    from pogrl.services.zenoh_bus import ZenohBus
+    from pogrl.services.bus.zenoh_bus import ZenohBus
+    from pogrl.services.config.settings import BusSettings
 
     bus = ZenohBus(BusSettings(mode="peer", connect=[endpoint]))
     subscription = bus.subscribe(Keys(RUN).all_chunks)

@@ -72,7 +72,7 @@ def free_port() -> int:
 
 
 def bus_settings(mode: str, endpoint: str) -> Any:
-    from pogrl.services.settings import BusSettings
+    from pogrl.services.config.settings import BusSettings
 
     if mode == "router":
         return BusSettings(mode="router", listen=[endpoint])
@@ -136,8 +136,8 @@ def core_kind(task_id: str, learner: str) -> str:
 
 def learner_core(task_id: str, learner: str) -> Any:
     from pogrl.actor.core import task_layout
-    from pogrl.services.learner_service import build_core
-    from pogrl.services.settings import RunConfig
+    from pogrl.services.config.settings import RunConfig
+    from pogrl.services.roles.learner_service import build_core
 
     big = 10**12
     config = RunConfig(run_id=RUN, task=task_id, algo=core_kind(task_id, learner), obs="full", steps=big,
@@ -161,7 +161,7 @@ def sac_weights() -> PolicyWeights:
 # --- processes --------------------------------------------------------------------------------
 
 def _router(endpoint: str, stop: Any) -> None:
-    from pogrl.services.zenoh_bus import ZenohBus
+    from pogrl.services.bus.zenoh_bus import ZenohBus
 
     bus = ZenohBus(bus_settings("router", endpoint))
     try:
@@ -180,7 +180,7 @@ def _actor(endpoint: str, actor_id: str, task_ids: list[str], count: int, ready:
     import torch
 
     from pogrl.policy.acting import make_acting_policy
-    from pogrl.services.zenoh_bus import ZenohBus
+    from pogrl.services.bus.zenoh_bus import ZenohBus
 
     torch.set_num_threads(1)
     bus = ZenohBus(bus_settings("client", endpoint))
@@ -355,7 +355,7 @@ def main() -> None:
     args = parser.parse_args()
     import torch
 
-    from pogrl.services.zenoh_bus import ZenohBus
+    from pogrl.services.bus.zenoh_bus import ZenohBus
 
     torch.set_num_threads(1)
     tasks = args.tasks.split(",")
@@ -379,7 +379,7 @@ def main() -> None:
                           daemon=True) for i in range(args.actors)]
     results: dict[str, dict[str, float]] = {}
     try:
-        from pogrl.services.zenoh_bus import connect_when_ready
+        from pogrl.services.bus.zenoh_bus import connect_when_ready
 
         bus: ZenohBus = connect_when_ready(bus_settings("client", endpoint), router.is_alive)
         try:

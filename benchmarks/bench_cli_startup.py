@@ -22,7 +22,7 @@ BASELINE = [sys.executable, "-c", "pass"]
 def pogrl_command() -> list[str]:
     """The installed `pogrl` script beside this interpreter (what a user runs), else the module."""
     script = Path(sys.executable).with_name("pogrl")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "pogrl.services.cli"]
+    return [str(script)] if script.exists() else [sys.executable, "-m", "pogrl.cli.main"]
 
 
 def seconds(command: list[str]) -> float:

@@ -38,8 +38,8 @@ PHASES = ("time/cg_s", "time/dual_s", "time/line_search_s", "time/value_s")
 
 def run_copos(steps: int, seed: int, out: Path) -> tuple[float, list[dict[str, Any]]]:
     from pogrl.learner.artifacts import METRICS_FILE
-    from pogrl.services.launcher import train_processes
-    from pogrl.services.settings import build_config
+    from pogrl.services.config.settings import build_config
+    from pogrl.services.runtime.launcher import train_processes
 
     config = build_config({
         "run_id": "bench-copos", "task": "hopper", "algo": "copos", "obs": "full", "steps": steps, "seed": seed,

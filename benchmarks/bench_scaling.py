@@ -146,9 +146,9 @@ class FakeLearner:
 
 def actor_aggregate(config_path: Path, config: Any, actors: int, seconds: float, warmup: float,
                     log_dir: Path) -> float:
-    from pogrl.services.processes import ProcessGroup
-    from pogrl.services.settings import BusSettings
-    from pogrl.services.zenoh_bus import connect_when_ready
+    from pogrl.services.bus.zenoh_bus import connect_when_ready
+    from pogrl.services.config.settings import BusSettings
+    from pogrl.services.runtime.processes import ProcessGroup
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     group = ProcessGroup(log_dir / f"k{actors}")
@@ -189,7 +189,7 @@ def main() -> None:
                         help="the processes' logs")
     parser.add_argument("--write-docs", action="store_true")
     args = parser.parse_args()
-    from pogrl.services.settings import build_config, dump_config
+    from pogrl.services.config.settings import build_config, dump_config
 
     counts = [int(k) for k in args.actors.split(",")]
     # PPO's config with the 2x32 tanh net of COPOS and unbounded policy lag: an on-policy actor without lag steps

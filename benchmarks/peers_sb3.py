@@ -47,9 +47,9 @@ import torch
 
 import pogrl.actor.tasks  # noqa: F401  (registers pogrl/* ids)
 from pogrl.actor.tasks import make_task
+from pogrl.actor.tasks.paper_results import paper_steps
 from pogrl.actor.tasks.registration import ENVIRONMENTS
 from pogrl.learner.sac.config import SACConfig
-from pogrl.services.report.paper import paper_steps
 
 GYM_IDS = {task: env_id for env_id, task in ENVIRONMENTS.items()}
 ALGOS = ("ppo", "sac", "trpo", "ppo-lstm")  # ppo-lstm: sb3-contrib RecurrentPPO

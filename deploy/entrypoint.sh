@@ -1,7 +1,7 @@
 #!/bin/sh
 # The container's entry point: `pogrl ROLE OPTIONS...`.
 # - actors get OMP_NUM_THREADS=1 and, without --index, the index of their replica
-#   (python -m pogrl.services.cli_cluster actor-index: $POGRL_ACTOR_INDEX, the compose replica
+#   (python -m pogrl.cli.cluster actor-index: $POGRL_ACTOR_INDEX, the compose replica
 #   number, or the pod's host name);
 # - the bus user of the container's role ($POGRL_BUS_USER unless set: actor-INDEX for actors, control for
 #   the router's health check, else the role) is exported and saved for the health check;
@@ -20,7 +20,7 @@ if [ "$role" = "actor" ]; then
         previous="$arg"
     done
     if [ -z "$index" ]; then
-        index="$(python -m pogrl.services.cli_cluster actor-index)"
+        index="$(python -m pogrl.cli.cluster actor-index)"
         set -- "$@" --index "$index"
     fi
 fi

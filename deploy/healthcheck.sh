@@ -7,4 +7,4 @@ if [ -z "${POGRL_BUS_USER:-}" ] && [ -s "$state/bus_user" ]; then
     POGRL_BUS_USER="$(cat "$state/bus_user")"
     export POGRL_BUS_USER
 fi
-exec python -m pogrl.services.cli_cluster health --command-file "$state/command" --timeout-s 10
+exec python -m pogrl.cli.cluster health --command-file "$state/command" --timeout-s 10

@@ -1,5 +1,5 @@
 # The run config of deploy/compose.yml and deploy/k8s (mounted at /config/run.yaml in every service).
-# Any RunConfig field may be set here (README.md, pogrl/services/settings.py). Endpoints, the API's
+# Any RunConfig field may be set here (README.md, pogrl/services/config/settings.py). Endpoints, the API's
 # bind address and the run directory are given on each service's command line, not here.
 run_id: compose
 task: cartpole

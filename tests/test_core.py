@@ -13,13 +13,13 @@ from pogrl.actor.core import ActorCore
 from pogrl.learner.off_policy import OffPolicyLearner
 from pogrl.learner.on_policy import OnPolicyLearner
 from pogrl.scheduler import SchedulerCore
-from pogrl.services.actor_service import ActorService
-from pogrl.services.api.server import ApiService
-from pogrl.services.bus import BoundedInbox, MemoryBus
-from pogrl.services.learner_service import LearnerService
-from pogrl.services.robot_service import RobotService
-from pogrl.services.scheduler_service import SchedulerService
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.bus.memory import BoundedInbox, MemoryBus
+from pogrl.services.bus.zenoh_bus import ZenohBus
+from pogrl.services.roles.actor_service import ActorService
+from pogrl.services.roles.api.server import ApiService
+from pogrl.services.roles.learner_service import LearnerService
+from pogrl.services.roles.robot_service import RobotService
+from pogrl.services.roles.scheduler_service import SchedulerService
 
 IMPLEMENTATIONS: list[tuple[type[Any], type[Any]]] = [
     (core.Actor, ActorCore),

@@ -1,5 +1,5 @@
 # Prometheus for the compose profile `monitoring` (docs/deploy.md, "Monitoring"): it scrapes the API's
-# /metrics, the run's status as the API sees it (pogrl/services/api/metrics.py). Off loopback the API wants
+# /metrics, the run's status as the API sees it (pogrl/services/roles/api/metrics.py). Off loopback the API wants
 # its bearer token for reads too: the compose secret pogrl_api_token, mounted at /run/secrets/pogrl_api_token.
 global:
   scrape_interval: 10s

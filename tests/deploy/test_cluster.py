@@ -11,12 +11,12 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
+from pogrl.cli.cluster import register
 from pogrl.proto import Keys
-from pogrl.services.cli_cluster import register
-from pogrl.services.cluster import ClusterError, actor_index, check_health, parse_command
-from pogrl.services.settings import BusSettings
-from pogrl.services.topology import ENVIRONMENT, SERVICES
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.bus.zenoh_bus import ZenohBus
+from pogrl.services.config.settings import BusSettings
+from pogrl.services.runtime.cluster import ClusterError, actor_index, check_health, parse_command
+from pogrl.services.runtime.topology import ENVIRONMENT, SERVICES
 
 
 def _app() -> typer.Typer:

@@ -10,10 +10,10 @@ from typing import Any, ClassVar
 
 import pytest
 
-from pogrl.services import launcher
-from pogrl.services.bus import MemoryBus, MemoryHub
-from pogrl.services.settings import build_config
-from pogrl.services.topology import ENVIRONMENT, SERVICES, Placement, service_args, services
+from pogrl.services.bus.memory import MemoryBus, MemoryHub
+from pogrl.services.config.settings import build_config
+from pogrl.services.runtime import launcher
+from pogrl.services.runtime.topology import ENVIRONMENT, SERVICES, Placement, service_args, services
 from tests.deploy.conftest import DEPLOY, load_yaml
 
 COMPOSE_PLACEMENT = Placement(config="/config/run.yaml", connect="tls/router:7447", listen="tls/0.0.0.0:7447",
@@ -105,7 +105,7 @@ def test_each_service_mounts_only_its_own_bus_secrets(compose: dict[str, Any]) -
 
 
 def test_the_secrets_compose_names_are_those_pogrl_secrets_init_writes(tmp_path: Path) -> None:
-    from pogrl.services.bus_secrets import init_deployment
+    from pogrl.services.bus.credentials import init_deployment
 
     init_deployment(tmp_path, "compose", actors=2, tls=False, container_readable=True)
     compose = load_yaml(DEPLOY / "compose.yml")
@@ -223,7 +223,7 @@ def test_pogrl_train_starts_the_same_services_as_the_topology(tmp_path: Path,
 
 def test_process_group_gives_every_child_the_topology_environment(tmp_path: Path,
                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
-    from pogrl.services import processes
+    from pogrl.services.runtime import processes
 
     seen: list[dict[str, str]] = []
 

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 import yaml
 
-from pogrl.services.topology import ENVIRONMENT, SERVICES, Placement, service_args
+from pogrl.services.runtime.topology import ENVIRONMENT, SERVICES, Placement, service_args
 from tests.deploy.conftest import DEPLOY
 
 K8S = DEPLOY / "k8s"
@@ -133,8 +133,8 @@ def test_the_api_probe_paths_tell_ready_from_alive() -> None:
     """Before its bus subscriptions are in place the API is alive (/healthz 200) but not ready (/readyz 503)."""
     from fastapi.testclient import TestClient
 
-    from pogrl.services.api.app import build_context, create_app
-    from pogrl.services.settings import build_config
+    from pogrl.services.config.settings import build_config
+    from pogrl.services.roles.api.app import build_context, create_app
 
     context = build_context(build_config({}), lambda key, payload: None)
     subscribed = False

@@ -14,13 +14,13 @@ import yaml
 from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
-from pogrl.services.api.app import build_context, create_app
-from pogrl.services.api.feed import BusFeed
-from pogrl.services.api.settings import ApiSettings
-from pogrl.services.bus import MemoryBus, MemoryHub
-from pogrl.services.settings import build_config
+from pogrl.services.bus.memory import MemoryBus, MemoryHub
+from pogrl.services.config.settings import build_config
+from pogrl.services.roles.api.app import build_context, create_app
+from pogrl.services.roles.api.feed import BusFeed
+from pogrl.services.roles.api.settings import ApiSettings
 from tests.deploy.conftest import DEPLOY
-from tests.services.api.synthetic import SyntheticRun
+from tests.services.roles.api.synthetic import SyntheticRun
 
 GRAFANA = DEPLOY / "grafana"
 DASHBOARD = GRAFANA / "dashboards" / "pogrl.json"
@@ -132,7 +132,8 @@ def test_the_check_fails_on_a_metric_the_api_does_not_export(exported: dict[str,
 
 
 def test_the_dashboard_shows_every_family_the_api_exports(exported: dict[str, set[str]]) -> None:
-    """A metric added to pogrl/services/api/metrics.py needs a panel here (deploy/grafana/dashboards/pogrl.json)."""
+    """A metric added to pogrl/services/roles/api/metrics.py needs a panel here
+    (deploy/grafana/dashboards/pogrl.json)."""
     used = set().union(*(promql_metric_names(expr) for _, expr in _queries(_dashboard())))
     families = {name for name in exported if not name.endswith("_created")}
     assert sorted(f for f in families if not exported[f] & used) == []

@@ -66,7 +66,7 @@ def _bytes(namespace: str, device: str) -> int:
 def _cluster_up(namespace: str, *args: str, log: Path) -> subprocess.Popen[bytes]:
     """`pogrl cluster up` in `namespace`; its own session (watching the run) as the control user, each service
     it starts as its own role's user."""
-    command = ["ip", "netns", "exec", namespace, sys.executable, "-m", "pogrl.services.cli_cluster", "up", *args]
+    command = ["ip", "netns", "exec", namespace, sys.executable, "-m", "pogrl.cli.cluster", "up", *args]
     return subprocess.Popen(command, stdout=log.open("wb"), stderr=subprocess.STDOUT, start_new_session=True,
                             env=dict(os.environ, POGRL_BUS_USER="control"))
 
@@ -85,7 +85,7 @@ def _stop(process: subprocess.Popen[bytes]) -> None:
 def test_actors_on_another_host_train_through_the_router(hosts: None, tmp_path: Path) -> None:
     if shutil.which("openssl") is None:
         pytest.skip("openssl is not installed: cannot make certificates")
-    from pogrl.services.bus_secrets import SECURITY_FILE, init_deployment
+    from pogrl.services.bus.credentials import SECURITY_FILE, init_deployment
 
     init_deployment(tmp_path / "secrets", "netns", actors=1, hosts=["10.123.0.1"])
     config = tmp_path / "run.yaml"

@@ -15,8 +15,8 @@ from typing import Any
 import yaml
 
 from pogrl.core import Subscription
-from pogrl.services.settings import BusSettings
-from pogrl.services.zenoh_bus import ZenohBus, connect_when_ready
+from pogrl.services.bus.zenoh_bus import ZenohBus, connect_when_ready
+from pogrl.services.config.settings import BusSettings
 from tests.integration.processes import stop_all
 
 
@@ -27,7 +27,7 @@ def free_port() -> int:
 
 
 def role(*args: str) -> list[str]:
-    return [sys.executable, "-m", "pogrl.services.cli", *args]
+    return [sys.executable, "-m", "pogrl.cli.main", *args]
 
 
 @dataclass

@@ -12,7 +12,7 @@ from pathlib import Path
 
 
 def pogrl_command(*args: str) -> list[str]:
-    return [sys.executable, "-m", "pogrl.services.cli", *args]
+    return [sys.executable, "-m", "pogrl.cli.main", *args]
 
 
 def train_command(*args: str) -> list[str]:

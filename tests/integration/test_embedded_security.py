@@ -13,13 +13,13 @@ import pytest
 import zenoh
 from typer.testing import CliRunner
 
+from pogrl.cli.main import app
 from pogrl.core import Inbox
 from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, encode
-from pogrl.services.bus_secrets import API_TOKEN_FILE, USERS_FILE
-from pogrl.services.cli import app
-from pogrl.services.launcher import ENDPOINT_FILE, free_port
-from pogrl.services.settings import BusSettings, load_config
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.bus.credentials import API_TOKEN_FILE, USERS_FILE
+from pogrl.services.bus.zenoh_bus import ZenohBus
+from pogrl.services.config.settings import BusSettings, load_config
+from pogrl.services.runtime.launcher import ENDPOINT_FILE, free_port
 from tests.integration.processes import interrupt, pogrl_command, wait_for
 
 DEADLINE_S = 30.0
@@ -43,7 +43,7 @@ def test_a_local_run_admits_its_own_roles_only(tmp_path: Path) -> None:
                                               str(run_dir)), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     opened: list[ZenohBus] = []
     try:
-        wait_for(lambda: (_status(run_dir) or {}).get("policy_version") is not None, 120, "the run's API", launcher)
+        wait_for(lambda: ((_status(run_dir) or {}).get("global_samples") or 0) > 0, 120, "the run training", launcher)
         secrets = run_dir / "secrets"
         assert stat.S_IMODE(secrets.stat().st_mode) == 0o700
         assert {stat.S_IMODE(p.stat().st_mode) for p in secrets.iterdir()} == {0o600}

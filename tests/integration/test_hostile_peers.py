@@ -28,9 +28,9 @@ from pogrl.proto import (
     TrajectoryChunk,
     encode,
 )
-from pogrl.services.launcher import ENDPOINT_FILE
-from pogrl.services.settings import BusSettings, load_config
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.bus.zenoh_bus import ZenohBus
+from pogrl.services.config.settings import BusSettings, load_config
+from pogrl.services.runtime.launcher import ENDPOINT_FILE
 from tests.integration.open_bus import open_run
 from tests.integration.processes import interrupt, train_command, wait_for
 from tests.zero_chunk import zero_chunk

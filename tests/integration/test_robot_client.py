@@ -11,9 +11,9 @@ from pathlib import Path
 
 import yaml
 
-from pogrl.services.launcher import free_port
-from pogrl.services.settings import BusSettings
-from pogrl.services.zenoh_bus import connect_when_ready
+from pogrl.services.bus.zenoh_bus import connect_when_ready
+from pogrl.services.config.settings import BusSettings
+from pogrl.services.runtime.launcher import free_port
 from tests.integration.processes import pogrl_command, stop_all, wait_for
 
 CLIENT = Path(__file__).resolve().parents[2] / "examples" / "robot_client"

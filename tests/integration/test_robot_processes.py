@@ -10,7 +10,7 @@ from pathlib import Path
 
 import yaml
 
-from pogrl.services.launcher import ENDPOINT_FILE
+from pogrl.services.runtime.launcher import ENDPOINT_FILE
 from tests.integration.processes import alive, children_of, pogrl_command, train_command, wait_for
 
 

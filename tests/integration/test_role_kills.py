@@ -15,9 +15,9 @@ import yaml
 from pogrl.learner.checkpoint import load_checkpoint
 from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, encode
 from pogrl.proto.messages import CommandName
-from pogrl.services.bus_security import CONTROL_USER
-from pogrl.services.settings import BusSettings, load_config
-from pogrl.services.zenoh_bus import ZenohBus
+from pogrl.services.bus.security import CONTROL_USER
+from pogrl.services.bus.zenoh_bus import ZenohBus
+from pogrl.services.config.settings import BusSettings, load_config
 from tests.integration.processes import alive, children_of, interrupt, pogrl_command, train_command, wait_for
 from tests.integration.test_actor_crash import cmdline
 
@@ -31,7 +31,7 @@ ROLE_KEYS = {"actor": "actors", "learner": "learner", "scheduler": "scheduler", 
 def role_pid(launcher: subprocess.Popen[bytes], role: str) -> int | None:
     for pid in children_of(launcher.pid):
         words = cmdline(pid).split()
-        if "pogrl.services.cli" in words and words[words.index("pogrl.services.cli") + 1] == role:
+        if "pogrl.cli.main" in words and words[words.index("pogrl.cli.main") + 1] == role:
             return pid
     return None
 

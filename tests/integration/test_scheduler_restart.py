@@ -13,8 +13,8 @@ import yaml
 from pogrl.core import Subscription
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, MixingState, encode
 from pogrl.scheduler.persistence import SCHEDULER_STATE_FILE, load_state
-from pogrl.services.settings import BusSettings
-from pogrl.services.zenoh_bus import connect_when_ready
+from pogrl.services.bus.zenoh_bus import connect_when_ready
+from pogrl.services.config.settings import BusSettings
 from tests.integration.open_bus import free_port
 from tests.integration.processes import pogrl_command, stop_all, wait_for
 

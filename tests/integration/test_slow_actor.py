@@ -18,8 +18,8 @@ import yaml
 
 from pogrl.core import Subscription
 from pogrl.proto import Decoder, Keys, SampleReport, TrajectoryChunk
-from pogrl.services.settings import BusSettings
-from pogrl.services.zenoh_bus import connect_when_ready
+from pogrl.services.bus.zenoh_bus import connect_when_ready
+from pogrl.services.config.settings import BusSettings
 from tests.integration.open_bus import free_port
 from tests.integration.processes import pogrl_command, stop_all, wait_for
 

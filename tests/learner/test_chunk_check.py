@@ -12,8 +12,8 @@ from pogrl.actor.core import ActorCore, ActorSettings, task_layout
 from pogrl.learner.chunk_check import ChunkCheck
 from pogrl.policy.acting import make_acting_policy
 from pogrl.proto import NDArray, ProtocolError, TrajectoryChunk
-from pogrl.services.learner_service import build_chunk_check, build_core, chunk_sender
-from pogrl.services.settings import build_config
+from pogrl.services.config.settings import build_config
+from pogrl.services.roles.learner_service import build_chunk_check, build_core, chunk_sender
 from tests.zero_chunk import zero_chunk
 
 CASES = [("cartpole", "ppo"), ("cartpole", "ppo-lstm"), ("rocksample-4-4", "copos"), ("gym:Pendulum-v1", "sac"),

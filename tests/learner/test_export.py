@@ -13,15 +13,15 @@ import torch
 from typer.testing import CliRunner
 
 from pogrl.actor.core import task_layout
+from pogrl.cli.main import app
 from pogrl.learner.export import ExportError, ExportInfo, export_policy
 from pogrl.policy.files import POLICY_FILE, save_policy
 from pogrl.policy.history import HistoryLayout
 from pogrl.policy.networks import PolicyNet
 from pogrl.policy.saved import load_policy
 from pogrl.proto import PolicySpec
-from pogrl.services.cli import app
-from pogrl.services.launcher import CONFIG_FILE
-from pogrl.services.settings import build_config, dump_config
+from pogrl.services.config.settings import build_config, dump_config
+from pogrl.services.runtime.launcher import CONFIG_FILE
 
 LAYOUTS = {
     "categorical": HistoryLayout(obs_dim=4, action_dim=3, discrete=True, length=4),

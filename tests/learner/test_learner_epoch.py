@@ -8,8 +8,8 @@ from pathlib import Path
 from pogrl.actor.core import task_layout
 from pogrl.learner.checkpoint import load_checkpoint, save_checkpoint
 from pogrl.learner.core import LearnerCore
-from pogrl.services.learner_service import build_core
-from pogrl.services.settings import build_config
+from pogrl.services.config.settings import build_config
+from pogrl.services.roles.learner_service import build_core
 
 CONFIG = build_config({"task": "cartpole", "mask": "1,3", "ppo": {"hidden": [8]}})
 

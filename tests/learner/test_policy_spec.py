@@ -8,8 +8,8 @@ import pytest
 
 from pogrl.actor.core import task_layout
 from pogrl.learner.policy_spec import expected_policy_spec
-from pogrl.services.learner_service import build_core
-from pogrl.services.settings import RunConfig, build_config
+from pogrl.services.config.settings import RunConfig, build_config
+from pogrl.services.roles.learner_service import build_core
 
 TASKS = {"discrete": {"task": "cartpole", "mask": "1,3"}, "continuous": {"task": "gym:Pendulum-v1", "mask": "2"}}
 ALGOS = ["ppo", "ppo-lstm", "copos", "trpo", "sac"]

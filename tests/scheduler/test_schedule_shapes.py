@@ -68,7 +68,7 @@ def test_scheduler_takes_a_new_schedule_from_the_next_iteration() -> None:
 
 
 def test_set_schedule_arguments_are_checked() -> None:
-    from pogrl.services.settings import build_config
+    from pogrl.services.config.settings import build_config
 
     config = build_config({"obs": "guided", "steps": 1000, "schedule": {"kind": "cosine"}})
     assert isinstance(config.rescheduled({"n_mix": 10}), CosineSchedule)

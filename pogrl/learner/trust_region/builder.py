@@ -9,7 +9,7 @@ from pogrl.learner.trust_region.networks import policy_spec
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
-MASKED_MUJOCO_GROUP = "masked-mujoco"  # a task group (pogrl/services/presets.py names its tasks)
+MASKED_MUJOCO_GROUP = "masked-mujoco"  # a task group (pogrl/services/config/presets.py names its tasks)
 
 
 def trust_region_policy_spec(config: Any, layout: HistoryLayout) -> PolicySpec:

@@ -1,0 +1,97 @@
+"""The acting link: weights, mixing and commands in; bad messages counted; acting gated on the run's state."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+
+from pogrl.actor.core import task_layout
+from pogrl.learner.trust_region.networks import PolicyAndValue
+from pogrl.policy.networks import tensors_from_module
+from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, MixingState, PolicyWeights, encode
+from pogrl.services.bus.memory import MemoryBus, MemoryHub
+from pogrl.services.config.settings import build_config
+from pogrl.services.roles.acting_link import ActingLink
+
+
+def _mixing(run_id: str, version: int, **fields: object) -> bytes:
+    values: dict[str, object] = {"seq": version, "global_samples": 0, "target_samples": 100_000, "iteration": version,
+                                 "policy_version": version, "p_partial": 0.5, "phase": "training", "paused": False,
+                                 "accepting": True, **fields}
+    return encode(MixingState(v=PROTOCOL_MAJOR, run_id=run_id, **values))  # type: ignore[arg-type]
+
+
+def test_the_link_acts_only_with_current_weights_and_a_live_learner_and_scheduler() -> None:
+    config = build_config({"task": "cartpole", "mask": "1", "obs": "guided", "guided_mode": "relabel",
+                           "ppo": {"hidden": [4]}})  # the weights below are of the run's own spec
+    hub, wake, stop = MemoryHub(), threading.Event(), threading.Event()
+    link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
+    keys = Keys(config.run_id)
+    link.open(wake)
+    model = PolicyAndValue(task_layout(config.make_task(), config.policy_history_length), (4,), "tanh")
+    weights = PolicyWeights(v=PROTOCOL_MAJOR, run_id=config.run_id, version=1, iteration=1, spec=model.spec,
+                            tensors=tensors_from_module(model.policy))
+    other.publish(keys.weights, encode(weights))
+    other.publish(keys.mixing, _mixing(config.run_id, 1))
+    other.publish(keys.mixing, b"\xc1 not msgpack")
+    assert link.poll(stop)
+    assert link.policy is not None
+    assert link.policy.version == 1
+    assert link.rejections.counts == {"malformed": 1}
+    assert not link.can_act()  # neither learner nor scheduler is alive yet
+    learner, scheduler = other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))
+    assert link.can_act()
+    assert link.p_partial == 0.0  # relabel mode acts on full views while mixing lasts
+    scheduler.close()
+    assert not link.can_act()
+    learner.close()
+    other.publish(keys.command, encode(Command(v=PROTOCOL_MAJOR, run_id=config.run_id, command="stop")))
+    link.poll(stop)
+    assert stop.is_set()
+    other.publish(keys.mixing, _mixing(config.run_id, 1, phase="done"))
+    assert not link.poll(stop)
+    other.close()
+
+
+def test_at_its_batch_cap_the_link_steps_again_only_when_the_learner_starves(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One batch per version, unless chunks were lost: then the learner accepts, its count stands still, and
+    without more steps the run would wait forever."""
+    from pogrl.services.roles import acting_link
+
+    monkeypatch.setattr(acting_link, "BATCH_STALL_S", 0.2)
+    config = build_config({"task": "cartpole", "ppo": {"hidden": [4], "batch_steps": 100}})
+    hub, stop = MemoryHub(), threading.Event()
+    link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
+    keys = Keys(config.run_id)
+    link.open(threading.Event())
+    model = PolicyAndValue(task_layout(config.make_task(), config.policy_history_length), (4,), "tanh")
+    other.publish(keys.weights, encode(PolicyWeights(v=PROTOCOL_MAJOR, run_id=config.run_id, version=1,
+                                                     iteration=1, spec=model.spec,
+                                                     tensors=tensors_from_module(model.policy))))
+    tokens = [other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))]
+
+    def mixing(samples: int) -> None:
+        other.publish(keys.mixing, _mixing(config.run_id, 1, global_samples=samples))
+        assert link.poll(stop)
+
+    mixing(0)
+    assert link.can_act(0)
+    assert not link.can_act(100)  # the cap: one batch of this version
+    deadline, count = time.monotonic() + 0.5, 60
+    while time.monotonic() < deadline:  # chunks still arriving: not starved, however long it takes
+        assert not link.can_act(100)
+        count += 1
+        mixing(count)
+    mixing(count + 1)
+    assert not link.can_act(100)
+    wait_until = time.monotonic() + 5.0
+    while not link.can_act(100):  # the count stands still while the learner accepts: starved
+        assert time.monotonic() < wait_until, "the link never stepped on"
+        time.sleep(0.02)  # polling period of a deadline wait: the stall is measured in time
+    assert link.can_act(150)
+    assert not link.can_act(200)  # one more batch, then the cap again
+    for token in tokens:
+        token.close()
+    other.close()
