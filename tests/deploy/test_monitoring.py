@@ -14,13 +14,11 @@ import yaml
 from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
-from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.config.settings import build_config
 from pogrl.services.roles.api.app import build_context, create_app
-from pogrl.services.roles.api.feed import BusFeed
 from pogrl.services.roles.api.settings import ApiSettings
 from tests.deploy.conftest import DEPLOY
-from tests.services.roles.api.synthetic import SyntheticRun
+from tests.services.roles.api.synthetic import feed_synthetic_run
 
 GRAFANA = DEPLOY / "grafana"
 DASHBOARD = GRAFANA / "dashboards" / "pogrl.json"
@@ -36,16 +34,8 @@ PROMQL_WORDS = {"by", "without", "on", "ignoring", "group_left", "group_right", 
 def _scrape(settings: ApiSettings, headers: dict[str, str] | None = None) -> Any:
     """GET /metrics of an API app that has seen a synthetic guided run (so every optional gauge is present)."""
     config = build_config({"run_id": "run", "task": "cartpole", "obs": "guided", "steps": 8192, "n_mix": 4096})
-    bus = MemoryBus(MemoryHub())
     context = build_context(config, lambda key, payload: None, settings=settings, token=TOKEN)
-    feed = BusFeed(bus, context.aggregator)
-    subscriptions = feed._subscribe()
-    run = SyntheticRun(bus, actors=2)
-    run.join_actors()
-    for _ in range(3):
-        run.step()
-    feed.drain(subscriptions)
-    bus.close()
+    feed_synthetic_run(context.aggregator)
     return TestClient(create_app(context)).get("/metrics", headers=headers)
 
 

@@ -6,6 +6,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import msgspec
 
@@ -89,3 +90,21 @@ def wait_until(predicate: object, timeout_s: float = 10.0, what: str = "conditio
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
         event.wait(0.02)
+
+
+def feed_synthetic_run(aggregator: Any, actors: int = 2, steps: int = 3) -> None:
+    """Feed `aggregator` (through the API's own BusFeed on a memory bus) what a synthetic run of `actors`
+    publishes over `steps` iterations."""
+    from pogrl.services.bus.memory import MemoryBus, MemoryHub
+    from pogrl.services.roles.api.feed import BusFeed
+
+    bus = MemoryBus(MemoryHub())
+    feed = BusFeed(bus, aggregator)
+    subscriptions = feed._subscribe()
+    run = SyntheticRun(bus, actors=actors)
+    run.join_actors()
+    for _ in range(steps):
+        run.step()
+    feed.drain(subscriptions)
+    run.close()
+    bus.close()

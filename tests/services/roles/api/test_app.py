@@ -9,15 +9,13 @@ from fastapi.testclient import TestClient
 from prometheus_client.parser import text_string_to_metric_families
 
 from pogrl.proto import Command, Decoder, Keys
-from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.config.settings import RunConfig
 from pogrl.services.roles.api.app import build_context, create_app
 from pogrl.services.roles.api.context import ApiContext
-from pogrl.services.roles.api.feed import BusFeed
 from pogrl.services.roles.api.settings import ApiSettings
+from tests.services.roles.api.synthetic import feed_synthetic_run
 
 from .conftest import TOKEN
-from .synthetic import SyntheticRun
 
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
 
@@ -25,18 +23,10 @@ AUTH = {"Authorization": f"Bearer {TOKEN}"}
 @pytest.fixture
 def fed(config: RunConfig) -> tuple[TestClient, ApiContext, list[tuple[str, bytes]]]:
     """An app whose aggregator has seen 6 iterations of a synthetic run with 3 actors."""
-    bus = MemoryBus(MemoryHub())
     published: list[tuple[str, bytes]] = []
     context = build_context(config, lambda k, p: published.append((k, p)),
                             settings=ApiSettings(timeline_interval_s=0.0), token=TOKEN)
-    feed = BusFeed(bus, context.aggregator)
-    subscriptions = feed._subscribe()
-    run = SyntheticRun(bus, actors=3)
-    run.join_actors()
-    for _ in range(6):
-        run.step()
-    feed.drain(subscriptions)
-    bus.close()
+    feed_synthetic_run(context.aggregator, actors=3, steps=6)
     return TestClient(create_app(context)), context, published
 
 

@@ -8,32 +8,22 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, settings
 
-from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.config.settings import build_config
 from pogrl.services.roles.api.app import build_context, create_app
 from pogrl.services.roles.api.settings import ApiSettings
+from tests.services.roles.api.synthetic import feed_synthetic_run
 
 from .conftest import TOKEN
-from .synthetic import SyntheticRun
 
 schemathesis = pytest.importorskip("schemathesis", reason="schemathesis is a dev dependency")
 
 
 def _app() -> Any:
-    from pogrl.services.roles.api.feed import BusFeed
 
     config = build_config({"run_id": "run", "steps": 8192, "n_mix": 4096})
     context = build_context(config, lambda key, payload: None, settings=ApiSettings(timeline_interval_s=0.0),
                             token=TOKEN)
-    bus = MemoryBus(MemoryHub())
-    feed = BusFeed(bus, context.aggregator)
-    subscriptions = feed._subscribe()
-    run = SyntheticRun(bus, actors=2)
-    run.join_actors()
-    for _ in range(3):
-        run.step()
-    feed.drain(subscriptions)
-    bus.close()
+    feed_synthetic_run(context.aggregator)
     return create_app(context)
 
 

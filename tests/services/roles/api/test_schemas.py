@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.config.settings import RunConfig
 from pogrl.services.roles.api.aggregator import Snapshot, StatusAggregator
 from pogrl.services.roles.api.schemas import StatusResponse
-
-from .synthetic import SyntheticRun
+from tests.services.roles.api.synthetic import feed_synthetic_run
 
 
 def test_the_response_has_exactly_the_snapshots_fields() -> None:
@@ -20,22 +18,12 @@ def test_the_response_has_exactly_the_snapshots_fields() -> None:
 
 
 def test_a_snapshot_goes_out_as_it_is(config: RunConfig) -> None:
-    from pogrl.services.roles.api.feed import BusFeed
 
-    bus = MemoryBus(MemoryHub())
     aggregator = StatusAggregator(config, timeline_interval_s=0.0)
-    feed = BusFeed(bus, aggregator)
-    subscriptions = feed._subscribe()
-    run = SyntheticRun(bus, actors=2)
-    run.join_actors()
-    for _ in range(3):
-        run.step()
-    feed.drain(subscriptions)
+    feed_synthetic_run(aggregator)
     snapshot = aggregator.snapshot()
     response = StatusResponse.model_validate(dataclasses.asdict(snapshot))
     assert response.model_dump() == dataclasses.asdict(snapshot)
     assert response.return_last40_by_view.full == snapshot.return_last40_by_view["full"]
     assert [a.id for a in response.actors] == ["actor-0", "actor-1"]
     assert response.messages == snapshot.messages != {}
-    run.close()
-    bus.close()
