@@ -23,6 +23,7 @@ TINY: dict[str, list[str]] = {
     "bench_rocksample.py": ["--boards", "16", "--steps", "20", "--rounds", "1"],
     "bench_sac_gpu.py": ["--updates", "5", "--rounds", "1", "--transitions", "2000"],
     "bench_sac_update.py": ["--updates", "5", "--rounds", "1", "--transitions", "2000"],
+    "bench_startup.py": ["--steps", "256"],
     "bench_scaling.py": ["--actors", "1", "--seconds", "1", "--warmup", "0.5", "--rounds", "1"],
 }
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
@@ -11,9 +12,11 @@ from pogrl.actor.adder import VectorAdder
 from pogrl.actor.observation import ObservationModel, Stage
 from pogrl.actor.observation.base import is_stateless, views_of_rows
 from pogrl.actor.tasks import Task
-from pogrl.policy.acting import AnyActingPolicy
 from pogrl.policy.history import HistoryLayout, HistoryWindow
 from pogrl.proto import TrajectoryChunk
+
+if TYPE_CHECKING:
+    from pogrl.policy.acting import AnyActingPolicy
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -97,6 +98,7 @@ def train(
              "jsonl,csv, and tensorboard where its package is installed).")] = None,
 ) -> None:
     """Train on this machine: a router, the scheduler, the learner and K actors."""
+    started_at = time.time()  # the origin of the summary's time_to_first_sample_s / time_to_first_update_s
     from pogrl.services.config.settings import ConfigError
     from pogrl.services.runtime.launcher import (
         CONFIG_FILE,
@@ -122,7 +124,7 @@ def train(
         if api:
             typer.echo(f"status API and dashboard: http://127.0.0.1:{api_port}/", err=True)
         summary = runner(run_config, run_dir, progress=progress, resume=resume is not None,
-                         api_port=api_port if api else None)
+                         api_port=api_port if api else None, started_at=started_at)
     except ConfigError as error:
         typer.echo(str(error), err=True)
         raise typer.Exit(2) from error

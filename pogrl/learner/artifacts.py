@@ -10,6 +10,8 @@ from typing import Any
 
 METRICS_FILE = "metrics.jsonl"
 SUMMARY_FILE = "summary.json"
+CHECKPOINT_FILE = "checkpoint.pt"  # the learner's state (pogrl.learner.checkpoint writes it)
+REPLAY_FILE = "replay.pt"  # the off-policy replay, when saved
 
 
 def write_json_atomic(path: Path, data: dict[str, Any]) -> None:

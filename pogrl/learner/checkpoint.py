@@ -13,10 +13,9 @@ from typing import Any
 
 import torch
 
+from pogrl.learner.artifacts import CHECKPOINT_FILE, REPLAY_FILE
 from pogrl.policy.files import ArtifactError, load_plain
 
-CHECKPOINT_FILE = "checkpoint.pt"
-REPLAY_FILE = "replay.pt"
 FORMAT = 1
 _REMEDIES = {
     CHECKPOINT_FILE: "start the run afresh in a new run directory",

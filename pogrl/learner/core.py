@@ -39,7 +39,8 @@ class Counters:
     iteration: int = 0
     policy_version: int = 0
     duplicates: int = 0
-    dropped: Counter[str] = field(default_factory=Counter)
+    dropped: Counter[str] = field(default_factory=Counter)  # chunks not used, by reason
+    dropped_samples: Counter[str] = field(default_factory=Counter)  # their new samples (stepped, never trained on)
 
 
 class LearnerCore(ABC):
@@ -131,11 +132,13 @@ class LearnerCore(ABC):
             return check_policy_lag(self.counters.policy_version, chunk.policy_version, self.max_policy_lag)
         except ProtocolError:
             self.counters.dropped["policy_lag"] += 1
+            self.counters.dropped_samples["policy_lag"] += chunk.n_new
             raise
 
-    def drop(self, reason: RejectReason, detail: str) -> ProtocolError:
-        """Count a chunk the learner will not use; the error to raise."""
+    def drop(self, reason: RejectReason, detail: str, samples: int = 0) -> ProtocolError:
+        """Count a chunk the learner will not use (`samples`: its new samples); the error to raise."""
         self.counters.dropped[reason] += 1
+        self.counters.dropped_samples[reason] += samples
         return ProtocolError(reason, detail)
 
     def accept(self, chunk: TrajectoryChunk, lag: int) -> None:
@@ -178,6 +181,7 @@ class LearnerCore(ABC):
                 "policy_version": counters.policy_version,
                 "duplicates": counters.duplicates,
                 "dropped": dict(counters.dropped),
+                "dropped_samples": dict(counters.dropped_samples),
             },
             "episodes": {"window": [astuple(e) for e in self.episodes.window], "completed": self.episodes.completed,
                          "incomplete": self.episodes.incomplete},
@@ -192,7 +196,7 @@ class LearnerCore(ABC):
         self.epoch = int(state.get("epoch", 0)) + 1
         c = state["counters"]
         self.counters = Counters(c["accepted_samples"], c["iteration"], c["policy_version"], c["duplicates"],
-                                 Counter(c["dropped"]))
+                                 Counter(c["dropped"]), Counter(c.get("dropped_samples", {})))
         self.episodes.window.clear()
         self.episodes.window.extend(Episode(*e) for e in state["episodes"]["window"])
         self.episodes.completed = state["episodes"]["completed"]

@@ -47,16 +47,14 @@ Views (`mode` of `sample`):
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Literal, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
 
+from pogrl.learner.replay_modes import REPLAY_MODES, ReplayMode
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import TrajectoryChunk
-
-ReplayMode = Literal["insert", "sample", "full", "partial"]
-REPLAY_MODES: tuple[str, ...] = ("insert", "sample", "full", "partial")
 
 
 class ReplayBatch(NamedTuple):

@@ -42,7 +42,7 @@ class SchedulerCore:
 
     The global counter is the sum, over learner ids, of the accepted count of each one's latest taken
     report (N >= 1 learners); each id has its own epoch and its own forward-only rule (`on_report`). The
-    iteration, policy version, accepting, done and the off-policy credits come from one learner alone:
+    iteration, policy version, accepting, done and the credits come from one learner alone:
     the one that publishes the weights actors act with, `weights_learner`, or when that is None the
     first learner id to report (a run's one learner). Its batch start is counted globally: its own
     start plus the other learners' counts when its iteration began.
@@ -53,18 +53,19 @@ class SchedulerCore:
     """
 
     def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1,
-                 per_iteration: bool = False, weights_learner: str | None = None) -> None:
+                 per_iteration: bool = False, weights_learner: str | None = None, credit_slices: int = 1) -> None:
         """`per_iteration` (on-policy runs): p_partial is the schedule's value at the sample count where the
         current iteration's batch began, one value per batch as in the paper's Algorithm 1; otherwise it
-        follows the global count sample by sample (off-policy). ValueError for a schedule the protocol
-        cannot carry."""
+        follows the global count sample by sample (off-policy). `credit_slices`: see CreditBook. ValueError
+        for a schedule the protocol cannot carry."""
         self.run_id = run_id
         self.per_iteration = per_iteration
         self.target_samples = target_samples
         self.schedule = schedule
         self._spec = schedule_spec(schedule, 0)  # what a broadcast carries while nothing is pending
         self.state = SchedulerState()
-        self.credits = CreditBook(credit_quantum, target_samples)  # off-policy pacing; idle until a report says
+        # idle until a report has a sample_limit
+        self.credits = CreditBook(credit_quantum, target_samples, slices=credit_slices)
         self._seq = 0
         self._pending: tuple[int, Schedule, ScheduleSpec] | None = None  # (iteration it was asked at, ...)
         self._lead = weights_learner
@@ -89,7 +90,7 @@ class SchedulerCore:
         exceptions are its first report after `load_state_dict` and its first of a newer epoch: the
         learner's count is the truth, and a learner resumed from an older checkpoint than the scheduler's
         saved state (or than its predecessor reached) restarts its count there. A report of an older epoch
-        (a late one of a learner that is gone) is ignored. Credits (off-policy) follow every report of the
+        (a late one of a learner that is gone) is ignored. Credits follow every report of the
         lead learner's current epoch: see CreditBook.on_report.
         """
         line = self._line(report.learner_id)

@@ -1,6 +1,7 @@
-"""Off-policy pacing: the credits the scheduler grants each live actor within the learner's limit.
+"""Pacing: the credits the scheduler grants each live actor within the learner's limit.
 
-The learner reports `sample_limit`, the accepted count its update-to-data rule allows now, and per
+The learner reports `sample_limit`, the accepted count it allows now (off-policy: what its
+update-to-data rule allows; on-policy: where its batch in progress is full), and per
 actor id what it accepted and the newest chunk it saw. The book keeps, per actor id, a cumulative
 grant: the samples that id may have stepped over the run. Its outstanding credit is `granted -
 accepted` (rows stepped but not yet accepted count against it, wherever they are), and the book
@@ -45,13 +46,17 @@ class CreditBook:
     steps all its environments at once, uses its credit exactly; a grant of less than one quantum
     goes out only when less than that is left and the budget's end is reached or no actor holds
     credit (the actor then steps once, less than a quantum past the limit).
+
+    `slices` (on-policy): with more than one actor splitting, each holds at most `1 / slices` of its
+    share of the window at a time and is topped up as its samples land, so a slow actor holds back
+    only a slice of a batch while the others step the rest. A lone actor gets its whole share at once.
     """
 
     def __init__(self, quantum: int, target_samples: int, dead_grace_s: float = DEAD_GRACE_S,
-                 stall_s: float = STALL_S) -> None:
-        if quantum < 1:
-            raise ValueError(f"quantum must be at least 1, got {quantum}")
-        self.quantum, self.target_samples = quantum, target_samples
+                 stall_s: float = STALL_S, slices: int = 1) -> None:
+        if quantum < 1 or slices < 1:
+            raise ValueError(f"quantum and slices must be at least 1, got {quantum} and {slices}")
+        self.quantum, self.target_samples, self.slices = quantum, target_samples, slices
         self.dead_grace_s, self.stall_s = dead_grace_s, stall_s
         self.accounts: dict[str, Account] = {}
         self.active = False  # a report with a sample limit has arrived: the run is paced by credits
@@ -124,7 +129,8 @@ class CreditBook:
         splitting = [a for a in live if a not in stalled] or list(live)
         held = sum(live[a].outstanding for a in stalled if a not in splitting)
         q = self.quantum
-        cap = max(q, q * math.ceil(max(0, self.window - held) / (q * len(splitting))))
+        parts = len(splitting) * (self.slices if len(splitting) > 1 else 1)
+        cap = max(q, q * math.ceil(max(0, self.window - held) / (q * parts)))
         # less than a step left: give it out anyway at the budget's end (the run must reach it), or when
         # no actor holds credit (a window under one step must still let the data reach the next update)
         partial = free < q and (self.limit >= self.target_samples or not any(a.outstanding for a in live.values()))

@@ -1,5 +1,6 @@
 """The CLI starts without torch: importing it, and `pogrl --help`, `pogrl status --help` and friends, load neither
-torch nor MuJoCo (each command imports what it needs when it runs); and the start-up benchmark runs."""
+torch nor MuJoCo (each command imports what it needs when it runs); the roles that need no torch (router,
+scheduler, API) and a run config of every algorithm load no torch; and the start-up benchmarks run."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 HEAVY = ("torch", "mujoco")
 HELP_PAGES = (["--help"], ["--version"], ["status", "--help"], ["train", "--help"], ["config", "--help"],
-              ["config", "show", "--help"], ["export", "--help"], ["eval", "--help"], ["learner", "--help"])
+              ["config", "show", "--help"], ["export", "--help"], ["eval", "--help"], ["learner", "--help"],
+              ["router", "--help"], ["scheduler", "--help"], ["api", "--help"])
 RUN_HELP_PAGES = f"""
 from pogrl.cli.main import app
 for args in {HELP_PAGES!r}:
@@ -19,6 +21,22 @@ for args in {HELP_PAGES!r}:
         app(args, prog_name="pogrl")
     except SystemExit:
         pass
+"""
+
+ROLES_AND_CONFIGS = """
+import pogrl.services.roles.router_service, pogrl.services.roles.scheduler_service, pogrl.services.roles.api.server
+import pogrl.services.runtime.role
+import tempfile
+from pathlib import Path
+from pogrl.services.config.settings import build_config, dump_config
+for task, algo in [("cartpole", "ppo"), ("cartpole", "ppo-lstm"), ("cartpole", "copos"), ("cartpole", "trpo"),
+                   ("gym:Pendulum-v1", "sac")]:
+    config = build_config({"task": task, "algo": algo})
+    assert config.algorithm.name == algo, config.algo
+    assert config.algorithm.batch_steps(config.algo_settings) != 0
+    assert config.off_policy == (algo == "sac")
+    with tempfile.TemporaryDirectory() as tmp:
+        dump_config(config, Path(tmp) / "config.yaml")
 """
 
 
@@ -42,7 +60,11 @@ def test_the_help_pages_load_no_heavy_module() -> None:
 
 
 def test_the_check_sees_a_heavy_import() -> None:
-    assert "torch" in heavy_modules_after("import pogrl.services.config.settings")
+    assert "torch" in heavy_modules_after("from pogrl.learner.ppo import PPO")
+
+
+def test_the_roles_without_torch_and_every_run_config_load_no_torch() -> None:
+    assert "torch" not in heavy_modules_after(ROLES_AND_CONFIGS)  # MuJoCo: the task registry's, for now
 
 
 def test_version_prints_the_package_version() -> None:

@@ -352,3 +352,48 @@ def test_the_report_says_where_the_current_batch_began_also_after_a_resume(make_
     resumed.load_state_dict(learner.state_dict())  # the batch in progress is not kept, nor counted
     report = resumed.report()
     assert (report.accepted_samples, report.iteration, report.iteration_start_samples) == (8, 1, 8)
+
+
+def test_reports_say_where_the_batch_ends_and_what_each_actor_delivered(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=12)
+    assert learner.report().sample_limit == 8  # batch_steps 8 from a count of 0
+    learner.ingest(make_episode(5, seed=1, seq=3, episode_id=0, max_rows=5).chunks[0])
+    report = learner.report()
+    assert report.sample_limit == 8  # the batch in progress still ends there
+    assert report.actors is not None
+    assert {a: (e.accepted, e.seen_below) for a, e in report.actors.items()} == {"actor-0": (5, 4)}
+    learner.ingest(make_episode(4, seed=2, seq=4, episode_id=1, max_rows=4).chunks[0])  # 9: full
+    with pytest.raises(ProtocolError):
+        learner.ingest(make_episode(3, seed=3, seq=5, episode_id=2, max_rows=3).chunks[0])
+    report = learner.report()
+    assert report.actors is not None
+    assert (report.actors["actor-0"].accepted, report.actors["actor-0"].seen_below) == (9, 6)  # seen, not taken
+    assert learner.counters.dropped_samples["not_accepting"] == 3
+    learner.update()
+    assert learner.report().sample_limit == 12  # 9 + 8, capped at the budget
+
+
+def test_a_checkpoint_keeps_no_actor_count_of_the_batch_in_progress(make_episode: Callable[..., Any]) -> None:
+    learner = _learner(target=100)
+    learner.ingest(make_episode(8, seed=1, seq=0, episode_id=0, max_rows=8).chunks[0])
+    learner.update()
+    learner.ingest(make_episode(3, seed=2, seq=1, episode_id=1, max_rows=3, policy_version=1).chunks[0])
+    resumed = _learner(target=100)
+    resumed.load_state_dict(learner.state_dict())
+    assert resumed.counters.accepted_samples == 8
+    report = resumed.report()
+    assert report.actors is not None
+    assert (report.actors["actor-0"].accepted, report.actors["actor-0"].seen_below) == (8, 2)
+    assert report.sample_limit == 16
+
+
+def test_a_batch_is_whole_actor_steps(make_episode: Callable[..., Any]) -> None:
+    torch.manual_seed(0)
+    learner = OnPolicyLearner("run", "learner", LAYOUT, PPO(LAYOUT, CONFIG), target_samples=100, seed=0, step_rows=3)
+    assert learner.report().sample_limit == 9  # batch_steps 8 in steps of 3 rows
+    learner.ingest(make_episode(8, seed=1, seq=0, episode_id=0, max_rows=8).chunks[0])
+    assert learner.accepting  # the last step's ninth row is still wanted
+    learner.ingest(make_episode(1, seed=2, seq=1, episode_id=1, max_rows=1).chunks[0])
+    assert learner.batch_full
+    with pytest.raises(ValueError, match="step_rows"):
+        OnPolicyLearner("run", "learner", LAYOUT, PPO(LAYOUT, CONFIG), target_samples=100, seed=0, step_rows=0)

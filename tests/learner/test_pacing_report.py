@@ -75,8 +75,8 @@ def test_per_actor_counts_survive_a_checkpoint_and_older_checkpoints_load() -> N
     assert (entry.accepted, entry.seen_below) == (0, learner.report().actors["a"].seen_below)
 
 
-def test_on_policy_reports_say_nothing_about_credits() -> None:
-    report = _learner().report()
-    assert report.sample_limit is None
+def test_on_policy_reports_say_where_the_batch_is_full() -> None:
+    report = _learner().report()  # batch_steps 8, budget 16
+    assert report.sample_limit == 8
     assert report.actors == {}
-    assert "sample_limit" not in msgspec.msgpack.decode(encode(report))
+    assert msgspec.msgpack.decode(encode(report))["sample_limit"] == 8

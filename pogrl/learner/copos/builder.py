@@ -5,13 +5,14 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from pogrl.learner.copos.agent import COPOS
 from pogrl.learner.copos.config import COPOSConfig
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
 from pogrl.learner.trust_region.builder import mujoco_batch_preset, no_policy_lag, trust_region_policy_spec
 
 
 def _build(config: COPOSConfig, context: AgentContext) -> Any:
+    from pogrl.learner.copos.agent import COPOS  # torch: only the learner builds an agent
+
     return COPOS(context.layout, config)
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from pogrl.learner.ppo.agent import PPO
 from pogrl.learner.ppo.config import PPOConfig
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
 from pogrl.policy.history import HistoryLayout
@@ -18,6 +17,8 @@ def ppo_policy_spec(config: PPOConfig, layout: HistoryLayout) -> PolicySpec:
 
 
 def _build(config: PPOConfig, context: AgentContext) -> Any:
+    from pogrl.learner.ppo.agent import PPO  # torch: only the learner builds an agent
+
     return PPO(context.layout, config)
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from pogrl.learner.ppo_lstm.agent import PPOLSTM
 from pogrl.learner.ppo_lstm.config import PPOLSTMConfig
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
 from pogrl.policy.history import HistoryLayout
@@ -18,6 +17,8 @@ def ppo_lstm_policy_spec(config: PPOLSTMConfig, layout: HistoryLayout) -> Policy
 
 
 def _build(config: PPOLSTMConfig, context: AgentContext) -> Any:
+    from pogrl.learner.ppo_lstm.agent import PPOLSTM  # torch: only the learner builds an agent
+
     return PPOLSTM(context.layout, config)
 
 

@@ -5,18 +5,20 @@ from __future__ import annotations
 from typing import Any
 
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder, Constraint, RunFacts
-from pogrl.learner.sac.agent import SAC
 from pogrl.learner.sac.config import SACConfig
-from pogrl.learner.sac.networks import policy_spec
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
 
 def sac_policy_spec(config: SACConfig, layout: HistoryLayout) -> PolicySpec:
+    from pogrl.learner.sac.networks import policy_spec  # torch-heavy module; the spec itself is not
+
     return policy_spec(layout, config)
 
 
 def _build(config: SACConfig, context: AgentContext) -> Any:
+    from pogrl.learner.sac.agent import SAC  # torch: only the learner builds an agent
+
     return SAC(context.layout, config, context.action_low, context.action_high, seed=context.seed)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from pogrl.learner.replay import REPLAY_MODES, ReplayMode
+from pogrl.learner.replay_modes import REPLAY_MODES, ReplayMode
 from pogrl.learner.views import CriticView
 
 

@@ -5,12 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
-from pogrl.learner.trpo.agent import TRPO
 from pogrl.learner.trpo.config import TRPOConfig
 from pogrl.learner.trust_region.builder import mujoco_batch_preset, no_policy_lag, trust_region_policy_spec
 
 
 def _build(config: TRPOConfig, context: AgentContext) -> Any:
+    from pogrl.learner.trpo.agent import TRPO  # torch: only the learner builds an agent
+
     return TRPO(context.layout, config)
 
 

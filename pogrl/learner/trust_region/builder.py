@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 from pogrl.learner.registry import Constraint, Preset, RunFacts
-from pogrl.learner.trust_region.networks import policy_spec
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
@@ -13,6 +12,8 @@ MASKED_MUJOCO_GROUP = "masked-mujoco"  # a task group (pogrl/services/config/pre
 
 
 def trust_region_policy_spec(config: Any, layout: HistoryLayout) -> PolicySpec:
+    from pogrl.learner.trust_region.networks import policy_spec  # torch-heavy module; the spec is not
+
     return policy_spec(layout, config.hidden, config.activation, config.obs_norm)
 
 

@@ -1,8 +1,8 @@
 """What every acting process (simulated actors, robots) shares: its link to the run.
 
 Weights by broadcast and by query (late joiners, lost broadcasts), MixingState, stop commands,
-liveliness of learner and scheduler, the chunks it publishes and the credit they spend (off-policy),
-and the rejection log of everything it decodes.
+liveliness of learner and scheduler, the chunks it publishes and the credit they spend, and the
+rejection log of everything it decodes.
 
 Weights are checked against the run's own policy (spec and tensors from the task and the config,
 never from the peer). Well-formed, right-shaped forged weights cannot be told from honest ones by
@@ -227,8 +227,8 @@ class ActingLink:
     def _within_batch(self, version: int, stepped: int) -> bool:
         """On-policy without policy lag: at most one batch of steps per policy version (the last vector step
         may go past it), so a lone actor hands the learner the same batches however late the learner's
-        "batch full" reaches it: the run is reproducible from its seed. Several actors still race for
-        the batch, and the learner's `accepting` flag stops them."""
+        "batch full" reaches it: the run is reproducible from its seed. Credits split the batch among
+        several actors; this cap is the hard bound whatever a MixingState grants."""
         if self._batch_cap is None:
             return True
         with self._alive_lock:
@@ -243,9 +243,10 @@ class ActingLink:
             return False
 
     def _starved(self) -> bool:
-        """At the cap while the learner still accepts and its count has not moved for BATCH_STALL_S: some of
-        this batch's chunks never reached it (dropped on arrival), and without more steps the run would wait
-        forever. An honest run never gets here: every chunk arrives, and the batch fills."""
+        """At the cap or out of credit while the learner still accepts and its count has not moved for
+        BATCH_STALL_S: some of this batch's chunks never reached it (dropped on arrival, or sent to a learner
+        that died), and without more steps the run would wait forever. An honest run never gets here:
+        every chunk arrives, and the batch fills."""
         assert self.mixing is not None
         now, count = time.monotonic(), self.mixing.global_samples
         if self._stall is None or self._stall[1] != count:
@@ -260,13 +261,21 @@ class ActingLink:
         return None if credits is None else credits.get(self.process_id)
 
     def _within_credit(self, stepped: int) -> bool:
-        """Off-policy: only while the grant is not spent (no line yet: wait). On-policy, or a scheduler
-        that sends no credits (older ones): no credit limit, the `accepting` flag alone paces."""
+        """Only while the grant is not spent (no line yet: wait): off-policy the learner's ratio, on-policy
+        this actor's share of the batch still needed. A scheduler that sends no credits (older ones): no
+        credit limit, the `accepting` flag (and on-policy the per-version cap) alone paces."""
         assert self.mixing is not None
-        if not self.config.off_policy or self.mixing.credits is None:
+        if self.mixing.credits is None:
             return True
         credit = self.credit
-        return credit is not None and self.ledger.allows(credit, stepped)
+        if credit is None:
+            return False
+        if self.ledger.allows(credit, stepped):
+            return True
+        if self.config.off_policy:
+            return False
+        with self._alive_lock:  # on-policy, chunks counted in flight may be lost (a learner restart): step on
+            return self._starved()
 
     def credit_counters(self, stepped: int) -> dict[str, float]:
         """For Stats: this actor's grant and what it has spent of it (empty without a credit line)."""

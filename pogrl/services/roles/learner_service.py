@@ -109,7 +109,8 @@ def build_core(config: RunConfig, learner_id: str, layout: HistoryLayout, task: 
     return OnPolicyLearner(config.run_id, learner_id, layout, agent, config.steps,
                            config.seed, discount=task.discount, view=_VIEWS[config.obs],
                            max_policy_lag=config.policy_lag_limit or 0,
-                           relabel=config.obs == "guided" and config.guided_mode == "relabel")
+                           relabel=config.obs == "guided" and config.guided_mode == "relabel",
+                           step_rows=config.envs_per_actor)
 
 
 class LearnerService:
@@ -137,6 +138,9 @@ class LearnerService:
             self._resume()
         self._weights = encode(self.core.weights())
         self._started = time.monotonic()
+        self._firsts_from = (self.core.counters.accepted_samples, self.core.counters.iteration)
+        self.first_sample_at: float | None = None  # time.time() of this start's first accepted sample
+        self.first_update_at: float | None = None  # and of its first finished update
         self._last_checkpoint = (self.core.counters.iteration, time.monotonic())
         self._last_replay_checkpoint = self.core.counters.iteration
         self.finished = threading.Event()
@@ -235,6 +239,7 @@ class LearnerService:
                     self.rejections.add(ProtocolError("shape", f"the learner could not take chunk "
                                                                f"{chunk.actor_id}/{chunk.seq}: {error!r}"))
             self.core.counters.dropped.update(self.rejections.take_drops(chunks.inbox, commands.inbox, mixing.inbox))
+            self._stamp_firsts()
             for sample in commands.inbox.drain():
                 try:
                     command = command_decoder.decode(sample.payload, self.config.run_id)
@@ -267,6 +272,7 @@ class LearnerService:
                 self._finish()
             elif not self.finished.is_set():
                 self._maybe_checkpoint()  # by time between iterations too
+            self._stamp_firsts()
             stats.maybe_publish(self.core.counters.policy_version, self.core.counters.iteration,
                                 {f"dropped/{k}": float(v) for k, v in self.core.counters.dropped.items()})
         self.stop_requested |= self._stop_pending(commands, command_decoder)
@@ -355,14 +361,37 @@ class LearnerService:
             "return_last40": episodes.mean_return(),
             "p_partial_final": self.schedule.p_partial(samples),
             "dropped": dict(counters.dropped),
+            "dropped_samples": dict(counters.dropped_samples),
             "duplicates": counters.duplicates,
+            "waste_share": self.waste_share(stopped),
             "wall_s": time.monotonic() - self._started,
+            "first_sample_at": self.first_sample_at,
+            "first_update_at": self.first_update_at,
         }
         if self.core.reports_discounted:
             summary["discounted_return_last40"] = episodes.mean_discounted_return()
         if stopped:
             summary["stopped"] = True
         return summary
+
+    def _stamp_firsts(self) -> None:
+        """Note when this start first accepted a sample and first finished an update, as wall-clock time
+        (time.time()): the launcher, on the same machine, subtracts its own start (time_to_first_*_s)."""
+        samples, iteration = self._firsts_from
+        if self.first_sample_at is None and self.core.counters.accepted_samples > samples:
+            self.first_sample_at = time.time()
+        if self.first_update_at is None and self.core.counters.iteration > iteration:
+            self.first_update_at = time.time()
+
+    def waste_share(self, stopped: bool = False) -> float:
+        """Of the environment steps that reached this learner, the share never trained on: the new samples
+        of chunks it dropped for `policy_lag` or `not_accepting` (and, `stopped`, those of the batch in
+        progress), over those plus the samples it accepted. Rows an actor stepped but never sent are not
+        seen here; with credit pacing an actor sends every row it stepped before it waits."""
+        dropped = self.core.counters.dropped_samples
+        wasted = dropped["policy_lag"] + dropped["not_accepting"] + (self.core.unsaved_samples if stopped else 0)
+        taken = self.core.counters.accepted_samples + dropped["policy_lag"] + dropped["not_accepting"]
+        return wasted / taken if taken else 0.0
 
     def _finish(self) -> None:
         self.checkpoint(replay=True)

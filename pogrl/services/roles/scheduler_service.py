@@ -20,6 +20,7 @@ from pogrl.services.runtime.worker import RejectionLog, StatsPublisher
 
 log = logging.getLogger("pogrl")
 SAVE_INTERVAL_S = 0.2  # counters alone are rewritten at most this often (commands and schedule switches at once)
+ON_POLICY_CREDIT_SLICES = 4  # on-policy, an actor holds a quarter of its share of the batch at a time (CreditBook)
 _OPERATOR_STATE = ("paused", "schedule", "schedule_from", "pending")  # saved at once when changed (credits too)
 CONFIG_HISTORY_FILE = "config_history.jsonl"  # in the run directory: one line per schedule change
 
@@ -58,7 +59,8 @@ class SchedulerService:
         self.process_id = process_id
         self.keys = Keys(config.run_id)
         self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule(),
-                                  credit_quantum=config.envs_per_actor, per_iteration=not config.off_policy)
+                                  credit_quantum=config.envs_per_actor, per_iteration=not config.off_policy,
+                                  credit_slices=1 if config.off_policy else ON_POLICY_CREDIT_SLICES)
         ahead = config.algo_settings.max_ahead_steps if config.off_policy else None
         if ahead is not None and ahead < 2 * config.actors * config.envs_per_actor:
             log.warning("%s.max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "

@@ -12,10 +12,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from pogrl.actor.core import task_layout
 from pogrl.core import Bus, Service
-from pogrl.learner.artifacts import SUMMARY_FILE, write_json_atomic
-from pogrl.learner.checkpoint import CHECKPOINT_FILE, REPLAY_FILE
+from pogrl.learner.artifacts import CHECKPOINT_FILE, REPLAY_FILE, SUMMARY_FILE, write_json_atomic
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, MixingState, ProtocolError, SampleReport, encode
 from pogrl.scheduler.report_check import ReportBounds, report_bounds
 from pogrl.services.bus.credentials import write_embedded_secrets
@@ -23,8 +21,6 @@ from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.bus.security import CONTROL_USER
 from pogrl.services.bus.zenoh_bus import connect_when_ready
 from pogrl.services.config.settings import ConfigError, RunConfig, dump_config, load_config
-from pogrl.services.roles.actor_service import ActorService
-from pogrl.services.roles.learner_service import LearnerService
 from pogrl.services.roles.scheduler_service import SchedulerService
 from pogrl.services.runtime.processes import ProcessGroup
 from pogrl.services.runtime.progress import Progress
@@ -105,6 +101,8 @@ def check_task(config: RunConfig) -> None:
     task does not exist: gymnasium raises its own errors for an unknown id)."""
     from gymnasium.error import Error as GymError
 
+    from pogrl.actor.core import task_layout
+
     try:
         task = config.make_task()
         layout = task_layout(task, config.policy_history_length)
@@ -144,19 +142,33 @@ def send_stop(bus: Bus, keys: Keys) -> None:
     bus.publish(keys.command, encode(command), reliable=True)
 
 
-def finish_summary(run_dir: Path, wall_s: float, restarts: dict[str, int] | None = None) -> dict[str, Any]:
+def finish_summary(run_dir: Path, wall_s: float, restarts: dict[str, int] | None = None,
+                   started_at: float | None = None) -> dict[str, Any]:
     """The learner's summary, finished (`"stopped": true` when a `stop` command ended the run early) or
-    stopped, with the launcher's wall time and the restarts of each role."""
+    stopped, with the launcher's wall time, the restarts of each role and, given the launcher's start
+    (`started_at`, time.time()), the time to the learner's first accepted sample and first finished update."""
     path = run_dir / SUMMARY_FILE
     if not path.exists():
         raise RunFailedError(f"the learner wrote no {path}")
     summary: dict[str, Any] = json.loads(path.read_text())
     summary["learner_wall_s"] = summary.get("wall_s")
     summary["wall_s"] = wall_s
+    if started_at is not None:
+        summary.update(times_to_first(summary, started_at))
     if restarts is not None:
         summary["restarts"] = restarts
     write_json_atomic(path, summary)
     return summary
+
+
+def times_to_first(summary: dict[str, Any], started_at: float) -> dict[str, float | None]:
+    """Seconds from the launcher's start to the learner's first sample and first update (None: none came).
+    Both ends are wall-clock time.time() of processes on one machine, so they share a clock."""
+    def since(at: Any) -> float | None:
+        return None if at is None else max(0.0, float(at) - started_at)
+
+    return {"time_to_first_sample_s": since(summary.get("first_sample_at")),
+            "time_to_first_update_s": since(summary.get("first_update_at"))}
 
 
 def resume_hint(run_dir: Path) -> str:
@@ -221,10 +233,16 @@ def supervise(watch: Watch, roles: RunRoles, bar: Progress, stopped: Callable[[]
 
 
 def train_processes(
-    config: RunConfig, run_dir: Path, progress: bool = True, resume: bool = False, api_port: int | None = None
+    config: RunConfig, run_dir: Path, progress: bool = True, resume: bool = False, api_port: int | None = None,
+    started_at: float | None = None,
 ) -> dict[str, Any]:
-    """Router, scheduler, learner, K actors and (with api_port) the API, as processes on 127.0.0.1."""
-    started = time.monotonic()
+    """Router, scheduler, learner, K actors and (with api_port) the API, as processes on 127.0.0.1.
+
+    Every role is spawned right after the router, without waiting for it: their imports (torch: seconds each)
+    overlap the router's start, and each role's session retries until the router listens (role.open_bus).
+    `started_at` (time.time()): when the command began, the origin of the summary's time_to_first_* (default:
+    this call)."""
+    started, started_at = time.monotonic(), time.time() if started_at is None else started_at
     check_task(config)
     credentials = write_embedded_secrets(run_dir, config, api_port)  # fresh: each role its own bus user
     config = credentials.secured(config)
@@ -242,24 +260,23 @@ def train_processes(
     try:
         router = ServiceSupervisor(group, "router", lambda restart: role_command("router", placement, restart))
         router.start()
-        bar.note(f"starting the router on {endpoint}")
+        bar.note(f"starting the router on {endpoint}, the scheduler, the learner and {config.actors} actor(s)")
+        scheduler = ServiceSupervisor(group, "scheduler", lambda restart: role_command("scheduler", placement, restart))
+        scheduler.start()
+        api = None
+        if api_port is not None:
+            api = ServiceSupervisor(group, "api", lambda restart: role_command("api", placement, restart))
+            api.start()
+        learner = ServiceSupervisor(group, "learner", lambda restart: role_command("learner", placement, restart))
+        learner.start()
+        actors = ActorSupervisor(group, lambda i, restart: role_command("actor", placement, restart, i),
+                                 config.actors)
+        actors.start()
+        roles = RunRoles(router, scheduler, learner, actors, api)
         bus = connect_when_ready(credentials.client(endpoint, CONTROL_USER), lambda: router.running)
-        bar.note(f"router up; starting the scheduler, the learner and {config.actors} actor(s)")
+        bar.note("router up")
         try:
             watch = Watch(bus, keys, run_bounds(config))
-            scheduler = ServiceSupervisor(group, "scheduler",
-                                          lambda restart: role_command("scheduler", placement, restart))
-            scheduler.start()
-            api = None
-            if api_port is not None:
-                api = ServiceSupervisor(group, "api", lambda restart: role_command("api", placement, restart))
-                api.start()
-            learner = ServiceSupervisor(group, "learner", lambda restart: role_command("learner", placement, restart))
-            learner.start()
-            actors = ActorSupervisor(group, lambda i, restart: role_command("actor", placement, restart, i),
-                                     config.actors)
-            actors.start()
-            roles = RunRoles(router, scheduler, learner, actors, api)
             stopped = supervise(watch, roles, bar, lambda: stopped_since(run_dir, stamp))
             if not stopped:
                 send_stop(bus, keys)
@@ -272,16 +289,20 @@ def train_processes(
         group.stop_all()
     if stopped and not stopped_since(run_dir, stamp):
         raise RunFailedError(f"stopped while the learner was down, so it wrote no summary; {resume_hint(run_dir)}")
-    summary = finish_summary(run_dir, time.monotonic() - started, roles.restarts())
+    summary = finish_summary(run_dir, time.monotonic() - started, roles.restarts(), started_at)
     tell_if_stopped(summary, run_dir)
     return summary
 
 
 def train_in_process(
-    config: RunConfig, run_dir: Path, progress: bool = False, resume: bool = False, api_port: int | None = None
+    config: RunConfig, run_dir: Path, progress: bool = False, resume: bool = False, api_port: int | None = None,
+    started_at: float | None = None,
 ) -> dict[str, Any]:
     """The same services on threads over an in-memory bus (tests, debugging)."""
-    started = time.monotonic()
+    from pogrl.services.roles.actor_service import ActorService
+    from pogrl.services.roles.learner_service import LearnerService
+
+    started, started_at = time.monotonic(), time.time() if started_at is None else started_at
     check_task(config)
     prepare_run_dir(config, run_dir)
     hub = MemoryHub()
@@ -330,6 +351,6 @@ def train_in_process(
             b.close()
     if errors:
         raise RunFailedError(f"a service failed: {errors[0]!r}") from errors[0]
-    summary = finish_summary(run_dir, time.monotonic() - started)
+    summary = finish_summary(run_dir, time.monotonic() - started, started_at=started_at)
     tell_if_stopped(summary, run_dir)
     return summary

@@ -22,15 +22,24 @@ def bus_settings_for(config: RunConfig, connect: list[str] | None, user: str | N
 
 def serve_role(settings: BusSettings, parent_pid: int | None, body: Callable[[Bus, threading.Event], None]) -> None:
     """Open the session, run `body(bus, stop)` until a signal or the parent's exit sets `stop`, close."""
-    from pogrl.services.bus.zenoh_bus import ZenohBus
-
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s")
     stop = threading.Event()
     install_stop_signals(stop)
     if parent_pid:
         watch_parent(parent_pid, stop)
-    bus = ZenohBus(settings)
+    bus = open_bus(settings, parent_pid, stop)
     try:
         body(bus, stop)
     finally:
         bus.close()
+
+
+def open_bus(settings: BusSettings, parent_pid: int | None, stop: threading.Event) -> Bus:
+    """The role's session. A role a local launcher started (`parent_pid`) is spawned while the launcher's router
+    is still starting, so its session is retried until it connects, `stop` is set (the launcher is gone) or
+    connect_when_ready's deadline passes; any other role connects once, as configured."""
+    from pogrl.services.bus.zenoh_bus import ZenohBus, connect_when_ready
+
+    if not parent_pid:
+        return ZenohBus(settings)
+    return connect_when_ready(settings, lambda: not stop.is_set())

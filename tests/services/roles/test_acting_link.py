@@ -95,3 +95,52 @@ def test_at_its_batch_cap_the_link_steps_again_only_when_the_learner_starves(mon
     for token in tokens:
         token.close()
     other.close()
+
+
+def test_an_on_policy_actor_steps_its_share_of_the_batch_and_never_past_the_cap(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Credits split the batch; a grant beyond the per-version cap (a forged MixingState) still stops at it."""
+    from pogrl.proto import ActorCredit
+    from pogrl.services.roles import acting_link
+
+    config = build_config({"task": "cartpole", "ppo": {"hidden": [4], "batch_steps": 100}})
+    hub, stop = MemoryHub(), threading.Event()
+    link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
+    keys = Keys(config.run_id)
+    link.open(threading.Event())
+    model = PolicyAndValue(task_layout(config.make_task(), config.policy_history_length), (4,), "tanh")
+    other.publish(keys.weights, encode(PolicyWeights(v=PROTOCOL_MAJOR, run_id=config.run_id, version=1,
+                                                     iteration=1, spec=model.spec,
+                                                     tensors=tensors_from_module(model.policy))))
+    tokens = [other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))]
+
+    def grant(granted: int | None, lines: bool = True) -> None:
+        credits = None if granted is None else {"actor-0": ActorCredit(granted=granted, accepted=0, seen_below=0)}
+        other.publish(keys.mixing, _mixing(config.run_id, 1, credits=credits if lines else {}))
+        assert link.poll(stop)
+
+    grant(0, lines=False)  # credit pacing without a line for this actor: wait
+    assert not link.can_act(0)
+    grant(40)
+    assert link.can_act(0)  # the version's first step: the cap counts from here
+    assert link.can_act(39)
+    assert not link.can_act(40)  # its share spent: the other actors step the rest of the batch
+    grant(10**6)
+    assert link.can_act(99)
+    assert not link.can_act(100)  # the per-version cap holds whatever is granted
+    monkeypatch.setattr(acting_link, "BATCH_STALL_S", 0.2)
+    grant(40)  # spent, and the learner's count stands still: its chunks were lost (a learner that died)
+    wait_until = time.monotonic() + 5.0
+    while not link.can_act(40):
+        assert time.monotonic() < wait_until, "the link never stepped on"
+        time.sleep(0.02)  # polling period of a deadline wait: the stall is measured in time
+    other.publish(keys.mixing, _mixing(config.run_id, 1, global_samples=1,
+                                       credits={"actor-0": ActorCredit(granted=40, accepted=0, seen_below=0)}))
+    assert link.poll(stop)
+    assert not link.can_act(41)  # the count moves again: the grant paces again
+    grant(None)  # a scheduler that sends no credits: the accepting flag and the cap alone
+    assert link.can_act(99)
+    assert not link.can_act(100)
+    for token in tokens:
+        token.close()
+    other.close()

@@ -24,6 +24,7 @@ def test_every_task_trains_end_to_end(task: str, tmp_path: Path) -> None:
     summary = train_in_process(config, tmp_path)
     assert summary["global_samples"] >= 200
     assert summary["iterations"] == summary["policy_version"] >= 3
+    assert 0.0 <= summary["time_to_first_sample_s"] <= summary["time_to_first_update_s"] <= summary["wall_s"]
     assert (tmp_path / "policy.pt").exists()
     if task.startswith("rocksample"):
         assert "discounted_return_last40" in summary
