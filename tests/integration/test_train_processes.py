@@ -19,6 +19,7 @@ def run_dir(tmp_path: Path) -> Path:
     return tmp_path / "run"
 
 
+@pytest.mark.slow  # a learning run (100k steps, 1.5-2 min on 2 cores); the other process tests check exact counts
 def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
     result = subprocess.run(
         train_command("--task", "cartpole", "--algo", "ppo", "--obs", "guided", "--mask", "1,3",
