@@ -8,11 +8,12 @@ import time
 import pytest
 
 from pogrl.actor.core import task_layout
+from pogrl.core import Closeable
 from pogrl.learner.trust_region.networks import PolicyAndValue
 from pogrl.policy.networks import tensors_from_module
 from pogrl.proto import PROTOCOL_MAJOR, Command, Keys, MixingState, PolicyWeights, encode
 from pogrl.services.bus.memory import MemoryBus, MemoryHub
-from pogrl.services.config.settings import build_config
+from pogrl.services.config.settings import RunConfig, build_config
 from pogrl.services.roles.acting_link import ActingLink
 
 
@@ -55,14 +56,11 @@ def test_the_link_acts_only_with_current_weights_and_a_live_learner_and_schedule
     other.close()
 
 
-def test_at_its_batch_cap_the_link_steps_again_only_when_the_learner_starves(monkeypatch: pytest.MonkeyPatch) -> None:
-    """One batch per version, unless chunks were lost: then the learner accepts, its count stands still, and
-    without more steps the run would wait forever."""
-    from pogrl.services.roles import acting_link
-
-    monkeypatch.setattr(acting_link, "BATCH_STALL_S", 0.2)
+def _linked_actor_with_weights() -> tuple[RunConfig, ActingLink, MemoryBus, Keys, list[Closeable]]:
+    """actor-0's link on a memory bus (batches of 100), the peer bus that plays learner and scheduler, the
+    run's keys, and the learner's and scheduler's liveliness tokens; version 1's weights are published."""
     config = build_config({"task": "cartpole", "ppo": {"hidden": [4], "batch_steps": 100}})
-    hub, stop = MemoryHub(), threading.Event()
+    hub = MemoryHub()
     link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
     keys = Keys(config.run_id)
     link.open(threading.Event())
@@ -71,6 +69,17 @@ def test_at_its_batch_cap_the_link_steps_again_only_when_the_learner_starves(mon
                                                      iteration=1, spec=model.spec,
                                                      tensors=tensors_from_module(model.policy))))
     tokens = [other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))]
+    return config, link, other, keys, tokens
+
+
+def test_at_its_batch_cap_the_link_steps_again_only_when_the_learner_starves(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One batch per version, unless chunks were lost: then the learner accepts, its count stands still, and
+    without more steps the run would wait forever."""
+    from pogrl.services.roles import acting_link
+
+    monkeypatch.setattr(acting_link, "BATCH_STALL_S", 0.2)
+    config, link, other, keys, tokens = _linked_actor_with_weights()
+    stop = threading.Event()
 
     def mixing(samples: int) -> None:
         other.publish(keys.mixing, _mixing(config.run_id, 1, global_samples=samples))
@@ -103,16 +112,8 @@ def test_an_on_policy_actor_steps_its_share_of_the_batch_and_never_past_the_cap(
     from pogrl.proto import ActorCredit
     from pogrl.services.roles import acting_link
 
-    config = build_config({"task": "cartpole", "ppo": {"hidden": [4], "batch_steps": 100}})
-    hub, stop = MemoryHub(), threading.Event()
-    link, other = ActingLink(MemoryBus(hub), config, "actor-0", 0, "actor actor-0"), MemoryBus(hub)
-    keys = Keys(config.run_id)
-    link.open(threading.Event())
-    model = PolicyAndValue(task_layout(config.make_task(), config.policy_history_length), (4,), "tanh")
-    other.publish(keys.weights, encode(PolicyWeights(v=PROTOCOL_MAJOR, run_id=config.run_id, version=1,
-                                                     iteration=1, spec=model.spec,
-                                                     tensors=tensors_from_module(model.policy))))
-    tokens = [other.token(keys.alive("learner", "l")), other.token(keys.alive("scheduler", "s"))]
+    config, link, other, keys, tokens = _linked_actor_with_weights()
+    stop = threading.Event()
 
     def grant(granted: int | None, lines: bool = True) -> None:
         credits = None if granted is None else {"actor-0": ActorCredit(granted=granted, accepted=0, seen_below=0)}
