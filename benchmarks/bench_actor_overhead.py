@@ -7,10 +7,12 @@ Per task, the same environment and the same number of environments on both sides
   actions drawn before the clock starts (uniform in the bounds; `--raw-actions gaussian`: the
   untrained policy's distribution, for envs whose step cost depends on the action);
 - actor: `ActorCore` stepping those environments with batched inference of the task's acting
-  policy (2x32 tanh, the COPOS/TRPO network), building chunks, encoding them (MessagePack) and
-  publishing each on a bus. `--bus memory` (default) is the in-memory bus with a subscribed inbox;
-  `--bus zenoh` is a real Zenoh peer session on loopback (multicast scouting off, explicit
-  endpoint) with the subscriber in a second process.
+  policy (2x32 tanh, the COPOS/TRPO network), building its messages (bulk mode, as actors run against
+  a learner of protocol minor 8: one TrajectoryBulk per `chunk_rows * envs` rows; `--form chunk`:
+  one TrajectoryChunk per chunk, the older form), encoding them (MessagePack) and publishing each on a
+  bus. `--bus memory` (default) is the in-memory bus with a subscribed inbox; `--bus zenoh` is a
+  real Zenoh peer session on loopback (multicast scouting off, explicit endpoint) with the
+  subscriber in a second process.
 
 Rounds alternate raw and actor and the best round of each counts. Both sides are timed by the
 process's CPU time (`time.process_time`, Zenoh's threads included), which a shared, loaded
@@ -20,7 +22,7 @@ ratio.
 
     python benchmarks/bench_actor_overhead.py [--tasks hopper,lunarlander-pomdp,rocksample-4-4]
         [--envs 4] [--steps 2000] [--rounds 5] [--bus memory|zenoh] [--raw-actions uniform|gaussian]
-        [--profile TASK | --sections TASK] [--write-docs]
+        [--form bulk|chunk] [--profile TASK | --sections TASK] [--write-docs]
 """
 
 from __future__ import annotations
@@ -170,9 +172,13 @@ def _zenoh_sink(endpoint: str, ready: Any) -> None:
         bus.close()
 
 
+BULK = True  # actors send TrajectoryBulk messages (`--form chunk`: TrajectoryChunk, as to a learner before minor 8)
+
+
 def actor_seconds(task: Task, envs: int, steps: int, seed: int, sink: Sink,
                   wrap: Callable[[Callable[[], None]], None] | None = None) -> Clock:
     core = ActorCore(task, ActorSettings(RUN, "bench", num_envs=envs, history_length=4, chunk_rows=64, seed=seed))
+    core.use_bulk(BULK)
     policy = make_acting_policy(policy_weights(core), seed)
     core.step(policy, 0.5)  # resets outside the clock, as raw's reset is
 
@@ -208,6 +214,7 @@ def profile(task_id: str, envs: int, steps: int, sink: Sink) -> str:
 def sections(task_id: str, envs: int, steps: int, sink: Sink) -> str:
     """CPU µs per actor step in each part of ActorCore.step (each call wrapped in a timer)."""
     core = ActorCore(make_task(task_id), ActorSettings(RUN, "bench", num_envs=envs, history_length=4, seed=0))
+    core.use_bulk(BULK)
     policy = make_acting_policy(policy_weights(core), 0)
     core.step(policy, 0.5)
     spent: dict[str, float] = {}
@@ -232,12 +239,15 @@ def sections(task_id: str, envs: int, steps: int, sink: Sink) -> str:
     timed(core.history, "inputs", "policy inputs")
     timed(core.adder, "add", "adder (rows, chunks included)")
     timed(core.adder, "_chunk", "chunks (build)")
+    timed(core.adder, "segments", "bulk segments (gather)")
+    timed(core, "_emit", "bulk (build)")
     started = time.process_time()
     for _ in range(steps):
         for chunk in core.step(policy, 0.5):
             sink.publish(encode(chunk))
     total = time.process_time() - started
-    spent["adder (rows, chunks included)"] -= spent.get("chunks (build)", 0.0)
+    built = spent.get("chunks (build)", 0.0) + spent.get("bulk segments (gather)", 0.0)
+    spent["adder (rows, chunks included)"] -= built
     spent["adder (rows)"] = spent.pop("adder (rows, chunks included)")
     spent["rest of ActorCore.step and publishing"] = total - sum(spent.values())
     env = spent["environments (vector env step)"]
@@ -260,8 +270,12 @@ def main() -> None:
                              "N(0, 1) clipped (some envs' step cost depends on the actions: LunarLander's engines)")
     parser.add_argument("--profile", default=None, help="print a cProfile of this task's actor loop and exit")
     parser.add_argument("--sections", default=None, help="print this task's CPU time per part of an actor step")
+    parser.add_argument("--form", choices=("bulk", "chunk"), default="bulk",
+                        help="TrajectoryBulk messages (protocol minor 8), or one TrajectoryChunk per chunk")
     parser.add_argument("--write-docs", action="store_true", help="record the result in docs/performance.md")
     args = parser.parse_args()
+    global BULK
+    BULK = args.form == "bulk"
     torch.set_num_threads(1)
     sink = Sink(args.bus)
     try:
@@ -297,7 +311,7 @@ def main() -> None:
         cells = ", ".join(f"{t} {a:.0f}/{w:.0f} = {r:.2f}" for t, (w, a, r) in ratios.items())
         record(f"bench_actor_overhead --envs {args.envs} --bus {args.bus} --raw-actions {args.raw_actions}",
                f"`python benchmarks/bench_actor_overhead.py --envs {args.envs} --steps {args.steps} --rounds "
-               f"{args.rounds} --bus {args.bus} --raw-actions {args.raw_actions}`",
+               f"{args.rounds} --bus {args.bus} --raw-actions {args.raw_actions} --form {args.form}`",
                f"actor/raw env-steps/s (CPU time), {args.envs} envs: {cells}; worst {worst:.2f} (target {TARGET})")
     print(f"ratio (worst task, actor / raw, target >= {TARGET}): {worst:.3f}")
 

@@ -2,9 +2,12 @@
 
 Topology as `pogrl train` runs it: a Zenoh router process (tcp on 127.0.0.1, multicast scouting
 off, explicit endpoints), the learner as a client session in this process, and K synthetic actor
-processes as client sessions. Each actor publishes pre-built chunks of the task's real shape
-(reliable, as actors do: blocking congestion control) as fast as it can; the learner drains its
-inbox on its own thread, decodes every chunk with the validating decoder and hands it to the
+processes as client sessions. Each actor publishes pre-built messages of the task's real shape
+(reliable, as actors do: blocking congestion control) as fast as it can: TrajectoryBulk messages
+cut as an actor of protocol minor 8 cuts them (once its chunks hold `chunk_rows * envs_per_actor`
+rows, the task preset's envs: 32 boards for RockSample), or with `--form chunk` one TrajectoryChunk per
+message (the older form). The learner drains its inbox on its own thread, decodes every message
+with the validating decoder, checks it against the run (`ChunkCheck`) and hands it to the
 learner core the run config builds (`build_core`), exactly as `LearnerService.run` does: SAC's
 replay for continuous tasks, COPOS's on-policy batch for discrete ones (`--learner` forces one; the
 on-policy core here never updates, so its batch grows without bound). Ingest rate = accepted
@@ -12,7 +15,9 @@ transitions / (last accepted - first received), and over the learner loop's busy
 ingest); the same decode + ingest without the bus (best of 3) gives the learner's CPU bound.
 
 Baseline, same run: the machine's combined raw env rate = cores x the env-steps per CPU-second of
-one process stepping a `SyncVectorEnv` of 4 environments with random actions. Both sides are
+one process stepping the vector env an actor of the task steps (the task's own, VectorRockSample
+for RockSample; else a same-step-autoreset `SyncVectorEnv`), of the preset's environments per
+actor, with random actions. Both sides are
 counted per CPU-second (`time.process_time`; the learner's includes its Zenoh threads), which a
 shared, loaded machine distorts far less than wall time; wall-time rates are printed too.
 
@@ -24,8 +29,8 @@ message sizes.
 Targets: ingest >= 20x the combined raw env rate; broadcast p99 < 50 ms. Last line: the worst
 task's ingest multiple.
 
-    python benchmarks/bench_bus.py [--tasks hopper,rocksample-4-4] [--actors 2] [--chunks 3000]
-        [--learner auto|copos|sac] [--broadcasts 100] [--write-docs]
+    python benchmarks/bench_bus.py [--tasks hopper,rocksample-4-4] [--actors 2] [--chunks 200]
+        [--form bulk|chunk] [--learner auto|copos|sac] [--broadcasts 100] [--write-docs]
 """
 
 from __future__ import annotations
@@ -53,15 +58,18 @@ from pogrl.proto import (
     PolicyWeights,
     SampleReport,
     Stats,
+    TrajectoryBulk,
     TrajectoryChunk,
     encode,
 )
+from pogrl.proto.bulk import bulk_of
 
 RUN = "bench"
 KEYS = Keys(RUN)
 INGEST_TARGET = 20.0
 P99_TARGET_MS = 50.0
 ROWS = 64  # the default chunk_rows
+BULK = True  # messages are TrajectoryBulk (`--form chunk`: TrajectoryChunk, what a learner before minor 8 takes)
 CONTEXT = 4  # the default history length
 
 
@@ -114,13 +122,29 @@ def task_chunks(task_id: str, actor_id: str, rng: np.random.Generator) -> list[T
     return chunks
 
 
-def payloads(task_id: str, actor_id: str, count: int) -> list[bytes]:
-    """`count` encoded chunks: successive episodes, distinct seqs (the learner counts each once)."""
+def preset_envs(task_id: str) -> int:
+    """Environments per actor of the task's preset (32 boards for RockSample)."""
+    from pogrl.services.config.settings import RunConfig
+
+    return RunConfig(task=task_id).envs_per_actor
+
+
+def payloads(task_id: str, actor_id: str, count: int, bulk: bool = True) -> list[bytes]:
+    """`count` encoded messages of successive episodes with distinct seqs (the learner counts each once):
+    chunks, or bulks of them cut at `ROWS * envs` rows as an actor cuts them."""
     episode = task_chunks(task_id, actor_id, np.random.default_rng(hash(actor_id) % 2**32))
-    out = []
-    for seq in range(count):
-        template = episode[seq % len(episode)]
-        out.append(encode(msgspec.structs.replace(template, seq=seq, episode_id=seq // len(episode))))
+    cut = ROWS * preset_envs(task_id) if bulk else 0
+    out: list[bytes] = []
+    chunks: list[TrajectoryChunk] = []
+    index = 0
+    while len(out) < count:
+        template = episode[index % len(episode)]
+        chunks.append(msgspec.structs.replace(template, seq=index, episode_id=index // len(episode),
+                                              env_index=index % 32))
+        index += 1
+        if sum(c.n_rows for c in chunks) >= cut:
+            out.append(encode(bulk_of(chunks, len(out)) if bulk else chunks[0]))
+            chunks = []
     return out
 
 
@@ -134,16 +158,21 @@ def core_kind(task_id: str, learner: str) -> str:
     return "copos" if task_layout(make_task(task_id), CONTEXT).discrete else "sac"
 
 
-def learner_core(task_id: str, learner: str) -> Any:
+def learner_core(task_id: str, learner: str) -> tuple[Any, Any, Decoder[Any]]:
+    """The learner core, its ChunkCheck and its chunk decoder, as LearnerService builds them."""
     from pogrl.actor.core import task_layout
     from pogrl.services.config.settings import RunConfig
-    from pogrl.services.roles.learner_service import build_core
+    from pogrl.services.roles.learner_service import build_chunk_check, build_core
 
     big = 10**12
     config = RunConfig(run_id=RUN, task=task_id, algo=core_kind(task_id, learner), obs="full", steps=big,
                        copos={"batch_steps": big}, sac={"buffer_size": 1_000_000, "learning_starts": big})
     task = config.make_task()
-    return build_core(config, "learner", task_layout(task, config.policy_history_length), task)
+    layout = task_layout(task, config.policy_history_length)
+    check = build_chunk_check(config, layout, task)
+    decoder: Decoder[Any] = Decoder(TrajectoryChunk | TrajectoryBulk,  # type: ignore[arg-type]
+                                    max_bytes=max(check.max_bytes, check.max_bulk_bytes))
+    return build_core(config, "learner", layout, task), check, decoder
 
 
 def sac_weights() -> PolicyWeights:
@@ -189,7 +218,7 @@ def _actor(endpoint: str, actor_id: str, task_ids: list[str], count: int, ready:
         decoder = Decoder(PolicyWeights)
         ready.set()
         for index, task_id in enumerate(task_ids):
-            batch = payloads(task_id, actor_id, count)
+            batch = payloads(task_id, actor_id, count, BULK)
             go[index].wait()
             started = time.perf_counter()
             for payload in batch:
@@ -213,13 +242,15 @@ def _actor(endpoint: str, actor_id: str, task_ids: list[str], count: int, ready:
 
 
 def raw_core_rate(task_id: str, steps: int = 1500, rounds: int = 3) -> float:
-    """Raw env-steps per CPU-second of one process: a SyncVectorEnv of 4 environments, random actions, best round."""
+    """Raw env-steps per CPU-second of one process stepping the vector env an actor of the task steps (the
+    task's own where it has one, as VectorRockSample), the preset's environments, random actions, best round."""
     import gymnasium as gym
 
     from pogrl.actor.tasks import make_task
 
-    task = make_task(task_id)
-    vec = gym.vector.SyncVectorEnv([task.make_env for _ in range(4)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    task, envs = make_task(task_id), preset_envs(task_id)
+    vec = task.make_vector_env(envs) if task.make_vector_env is not None else gym.vector.SyncVectorEnv(
+        [task.make_env for _ in range(envs)], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     vec.action_space.seed(0)
     actions = [vec.action_space.sample() for _ in range(steps)]
     best = 0.0
@@ -228,7 +259,7 @@ def raw_core_rate(task_id: str, steps: int = 1500, rounds: int = 3) -> float:
         started = time.process_time()
         for row in actions:
             vec.step(row)
-        best = max(best, 4 * steps / (time.process_time() - started))
+        best = max(best, envs * steps / (time.process_time() - started))
     vec.close()
     return best
 
@@ -239,12 +270,12 @@ def ingest_cpu(task_id: str, learner: str, count: int, rounds: int = 3) -> float
     """Transitions per CPU-second of decode + ingest on payloads already in memory (the learner's CPU bound)."""
     best = 0.0
     for _ in range(rounds):
-        core = learner_core(task_id, learner)
-        decoder = Decoder(TrajectoryChunk)
-        batch = payloads(task_id, "cpu", count)
+        core, check, decoder = learner_core(task_id, learner)
+        batch = payloads(task_id, "cpu", count, BULK)
         started, accepted = time.process_time(), 0
         for payload in batch:
             chunk = decoder.decode(payload, RUN)
+            check.check(chunk, "cpu")
             core.ingest(chunk)
             accepted += chunk.n_new
         best = max(best, accepted / (time.process_time() - started))
@@ -253,8 +284,7 @@ def ingest_cpu(task_id: str, learner: str, count: int, rounds: int = 3) -> float
 
 def ingest_over_bus(bus: Any, task_id: str, learner: str, actors: int, count: int, go: Any,
                     reports: Any) -> dict[str, float]:
-    core = learner_core(task_id, learner)
-    decoder = Decoder(TrajectoryChunk)
+    core, check, decoder = learner_core(task_id, learner)
     wake = threading.Event()
     chunks = bus.subscribe(KEYS.all_chunks, wake=wake)
     time.sleep(1.0)  # the subscription reaches the router
@@ -273,6 +303,7 @@ def ingest_over_bus(bus: Any, task_id: str, learner: str, actors: int, count: in
         started = time.perf_counter()
         for sample in samples:
             chunk = decoder.decode(sample.payload, RUN)
+            check.check(chunk, sample.key.rsplit("/", 1)[-1])
             core.ingest(chunk)
             accepted += chunk.n_new
             processed += 1
@@ -348,11 +379,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", default="hopper,rocksample-4-4")
     parser.add_argument("--actors", type=int, default=2, help="synthetic actor processes")
-    parser.add_argument("--chunks", type=int, default=3000, help="chunks each actor publishes per task")
+    parser.add_argument("--chunks", type=int, default=None,
+                        help="messages each actor publishes per task (default: 200 bulks, or 3000 chunks)")
+    parser.add_argument("--form", choices=("bulk", "chunk"), default="bulk",
+                        help="TrajectoryBulk messages (protocol minor 8), or one TrajectoryChunk per message")
     parser.add_argument("--learner", choices=("auto", "copos", "sac"), default="auto")
     parser.add_argument("--broadcasts", type=int, default=100)
     parser.add_argument("--write-docs", action="store_true")
     args = parser.parse_args()
+    global BULK
+    BULK = args.form == "bulk"
+    count = args.chunks or (200 if BULK else 3000)
     import torch
 
     from pogrl.services.bus.zenoh_bus import ZenohBus
@@ -364,8 +401,8 @@ def main() -> None:
     raw = {task: cores * rate for task, rate in per_core.items()}
     for task, rate in raw.items():
         print(f"baseline: combined raw env rate, {task}: {cores} cores x {per_core[task]:,.0f} steps per CPU-second "
-              f"(4 envs, random actions) = {rate:,.0f} steps/s", flush=True)
-    cpu = {task: ingest_cpu(task, args.learner, 2000) for task in tasks}
+              f"({preset_envs(task)} envs, random actions) = {rate:,.0f} steps/s", flush=True)
+    cpu = {task: ingest_cpu(task, args.learner, min(count, 2000)) for task in tasks}
 
     ctx = mp.get_context("spawn")
     endpoint = f"tcp/127.0.0.1:{free_port()}"
@@ -375,7 +412,7 @@ def main() -> None:
     time.sleep(1.0)
     ready = [ctx.Event() for _ in range(args.actors)]
     go = [ctx.Event() for _ in tasks]
-    actors = [ctx.Process(target=_actor, args=(endpoint, f"actor-{i}", tasks, args.chunks, ready[i], go, stop),
+    actors = [ctx.Process(target=_actor, args=(endpoint, f"actor-{i}", tasks, count, ready[i], go, stop),
                           daemon=True) for i in range(args.actors)]
     results: dict[str, dict[str, float]] = {}
     try:
@@ -390,13 +427,14 @@ def main() -> None:
                 if not event.wait(120):
                     raise RuntimeError("an actor process did not start")
             for index, task in enumerate(tasks):
-                results[task] = ingest_over_bus(bus, task, args.learner, args.actors, args.chunks, go[index], reports)
+                results[task] = ingest_over_bus(bus, task, args.learner, args.actors, count, go[index], reports)
                 r = results[task]
                 print(f"{task}: learner ({core_kind(task, args.learner)} core) ingested {r['processed']:.0f}/"
-                      f"{r['expected']:.0f} chunks ({r['rows']:.1f} new rows each) from {args.actors} actors over "
+                      f"{r['expected']:.0f} {'bulks' if BULK else 'chunks'} ({r['rows']:.1f} new rows each) from "
+                      f"{args.actors} actors over "
                       f"Zenoh at {r['rate']:,.0f} transitions per learner CPU-second (wall time: {r['wall_rate']:,.0f} "
                       f"transitions/s, {r['busy_rate']:,.0f} over its loop's busy time); actors "
-                      f"published {r['publish_rate']:,.0f} chunks/s; largest inbox backlog {r['backlog']:.0f}; "
+                      f"published {r['publish_rate']:,.0f} messages/s; largest inbox backlog {r['backlog']:.0f}; "
                       f"learner CPU bound without the bus {cpu[task]:,.0f} transitions/s", flush=True)
             time.sleep(0.5)
             reports.inbox.drain()
@@ -433,8 +471,8 @@ def main() -> None:
 
         cells = "; ".join(f"{t} ({core_kind(t, args.learner)} core): {results[t]['rate']:,.0f} tr/s = {m:.1f}x "
                           f"raw {raw[t]:,.0f} (CPU bound {cpu[t] / raw[t]:.1f}x)" for t, m in multiples.items())
-        record("bench_bus", f"`python benchmarks/bench_bus.py --actors {args.actors} --chunks {args.chunks} "
-               f"--learner {args.learner}`",
+        record("bench_bus", f"`python benchmarks/bench_bus.py --actors {args.actors} --chunks {count} --form "
+               f"{args.form} --learner {args.learner}`",
                f"ingest over Zenoh {cells} (target 20x); 2x256 weights "
                f"({weights_bytes:,} B) broadcast p50/p99 " + ", ".join(lines) + " (target p99 < 50 ms)")
     print(f"ratio (worst task, learner ingest / combined raw env rate, target >= {INGEST_TARGET:.0f}): {worst:.1f}")

@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import queue
 import tempfile
 import time
 from pathlib import Path
@@ -53,36 +52,20 @@ def run_copos(steps: int, seed: int, out: Path) -> tuple[float, list[dict[str, A
     return wall, records
 
 
-def _trpo(steps: int, seed: int, out: Path, result: Any) -> None:
-    os.setsid()  # its own session, as each pogrl process has: the kernel's autogroups then share CPU alike
+def _trpo(steps: int, seed: int, out: Path) -> float:
     import peers_sb3
 
     started = time.monotonic()
     options = peers_sb3.Options(out, history=4, quick=False, log_every=10_000, envs=1)
     peers_sb3.run_one("hopper", "trpo", "full", seed, steps, options)
-    result.put(time.monotonic() - started)
+    return time.monotonic() - started
 
 
 def run_trpo(steps: int, seed: int, out: Path) -> float:
     """TRPO's learn() wall time, in a child process of its own session (imports not counted)."""
-    import multiprocessing as mp
+    from peers_sb3 import in_own_session
 
-    ctx = mp.get_context("spawn")
-    result = ctx.Queue()
-    child = ctx.Process(target=_trpo, args=(steps, seed, out, result))
-    child.start()
-    try:
-        while True:
-            try:
-                return float(result.get(timeout=5.0))
-            except queue.Empty:
-                if not child.is_alive():
-                    raise RuntimeError(f"the TRPO process exited with code {child.exitcode} before it finished "
-                                       "(its traceback is above)") from None
-    finally:
-        child.join(60)
-        if child.is_alive():
-            child.terminate()
+    return float(in_own_session(_trpo, steps, seed, out)[0])
 
 
 def breakdown(records: list[dict[str, Any]]) -> dict[str, float]:

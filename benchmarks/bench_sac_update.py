@@ -10,9 +10,11 @@ two and the best round of each counts; every rate is per CPU-second of this proc
 The FLOP floor: the matmul FLOPs of one update (counted by `torch.utils.flop_counter` on a real
 update: every mm/addmm/bmm/baddbmm forward and backward) at this machine's float32 matmul rate,
 measured in the same run on a 256x256x256 product (one thread). Targets: pogrl >= 2x SB3, and
-pogrl's update >= 60% of the floor (floor time / update time). `--compile` also times the update's
-losses under torch.compile (slower than eager on CPU here; see docs/performance.md). Last line:
-pogrl's rate over SB3's.
+pogrl's update >= 60% of the floor (floor time / update time). Also timed: pogrl with
+`matmul_dtype="bfloat16"` (the matmuls under a bfloat16 autocast; SB3 and the headline ratio stay
+float32), and the ATen calls of one update as torch.profiler counts them (top level, and with the
+calls they make). `--compile` also times the update's losses under torch.compile (slower than
+eager on CPU here; see docs/performance.md). Last line: pogrl's rate over SB3's.
 
     python benchmarks/bench_sac_update.py [--updates 200] [--rounds 3] [--transitions 100000] [--compile]
 
@@ -132,6 +134,17 @@ def update_flops(fn: Any) -> int:
     return int(counter.get_total_flops())
 
 
+def aten_calls(fn: Any) -> tuple[int, int]:
+    """ATen calls of one call of fn, as torch.profiler records them: (top level, all including nested)."""
+    from torch.profiler import profile
+
+    with profile() as prof:
+        fn(1)
+    aten = [e for e in prof.events() if e.name.startswith("aten::")]
+    top = [e for e in aten if e.cpu_parent is None or not e.cpu_parent.name.startswith("aten::")]
+    return len(top), len(aten)
+
+
 def compiled_update(sac: SAC) -> Any:
     """The update with its losses under torch.compile (same math as SAC.update; diagnostics left out)."""
     from pogrl.learner.sac.learning import actor_loss, critic_loss, critic_target, polyak_update, temperature_grad
@@ -140,9 +153,10 @@ def compiled_update(sac: SAC) -> Any:
         n = len(batch)
         target = critic_target(sac.policy, sac.critic_target, batch.next_inputs, batch.critic_next_inputs,
                                batch.rewards, batch.terminated, alpha, sac.config.gamma, noise[n:])
-        q = sac.critic(batch.critic_inputs, batch.actions)
+        features = sac.critic.features(batch.critic_inputs)
+        q = sac.critic.head(features, batch.actions, sac._online)
         pi_actions, pi_log_probs = sac.policy.squashed_sample(batch.inputs, noise[:n])
-        q_pi = sac.critic(batch.critic_inputs, pi_actions, sac._frozen)
+        q_pi = sac.critic.head(features.detach(), pi_actions, sac._frozen)
         return critic_loss(q, target) + actor_loss(pi_log_probs, q_pi, alpha), pi_log_probs
 
     compiled = torch.compile(losses, dynamic=False)
@@ -150,7 +164,7 @@ def compiled_update(sac: SAC) -> Any:
     def update(batch: Any) -> None:
         noise = sac.draw_noise(len(batch))
         total, log_probs = compiled(batch, noise, sac.log_alpha.detach().exp())
-        sac.optimizer.zero_grad(set_to_none=False)
+        sac.optimizer.zero_grad(set_to_none=True)
         total.backward()
         sac.log_alpha.grad = temperature_grad(log_probs, sac.target_entropy)
         sac.optimizer.step()
@@ -175,6 +189,7 @@ def main() -> None:
     for chunk in random_chunks(args.transitions):
         buffer.add_chunk(chunk)
     sac = SAC(layout, SACConfig(batch_size=BATCH, learning_starts=0, replay_mode="sample"))
+    sac16 = SAC(layout, SACConfig(batch_size=BATCH, learning_starts=0, replay_mode="sample", matmul_dtype="bfloat16"))
     rng = np.random.default_rng(0)
     fixed = sac.sample(buffer, rng, 0.5)
     model = sb3_model(layout.input_dim, args.transitions)
@@ -182,6 +197,10 @@ def main() -> None:
     def ours(k: int) -> None:
         for _ in range(k):
             sac.update(sac.sample(buffer, rng, 0.5))
+
+    def ours_bf16(k: int) -> None:
+        for _ in range(k):
+            sac16.update(sac16.sample(buffer, rng, 0.5))
 
     def ours_update(k: int) -> None:
         for _ in range(k):
@@ -195,10 +214,12 @@ def main() -> None:
         model.train(gradient_steps=k, batch_size=BATCH)
 
     ours(10)
+    ours_bf16(10)
     sb3(10)
     flops = update_flops(ours_update)
     sb3_flops = update_flops(sb3)
-    runs: dict[str, Any] = {"ours": ours, "sb3": sb3, "ours_update": ours_update}
+    top_calls, all_calls = aten_calls(ours_update)
+    runs: dict[str, Any] = {"ours": ours, "sb3": sb3, "ours_update": ours_update, "ours_bf16": ours_bf16}
     if args.compile:
         started = time.perf_counter()
         step = compiled_update(sac)
@@ -226,14 +247,17 @@ def main() -> None:
     print(f"FLOPs per update (matmuls, fwd + bwd):  pogrl {flops / 1e6:.0f} MFLOP, SB3 {sb3_flops / 1e6:.0f} MFLOP")
     print(f"FLOP floor:                           {floor_ms:.2f} ms per update ({1e3 / floor_ms:.0f} updates/s)")
     print(f"pogrl replay sample (mode 'sample'):  {1e3 / rates['ours_sample']:.3f} ms per batch")
+    print(f"ATen calls per update (profiler):     {top_calls} top level, {all_calls} with nested calls")
     print(f"pogrl update only:                    {rates['ours_update']:.1f} updates/s ({update_ms:.2f} ms; "
           f"{efficiency:.0%} of the floor, target 60%)")
     if "ours_compiled" in rates:
         print(f"pogrl update, torch.compile:          {rates['ours_compiled']:.1f} updates/s")
     print(f"pogrl sample + update:                {rates['ours']:.1f} updates/s")
+    print(f"pogrl sample + update, bfloat16:      {rates['ours_bf16']:.1f} updates/s")
     print(f"SB3 SAC.train (sample + update):      {rates['sb3']:.1f} updates/s "
           f"({rates['sb3'] * sb3_flops / 1e9 / rates['matmul']:.0%} of its floor)")
     ratio = rates["ours"] / rates["sb3"]
+    ratio_bf16 = rates["ours_bf16"] / rates["sb3"]
     if args.write_docs:
         from perfdoc import record
 
@@ -241,7 +265,10 @@ def main() -> None:
                f"{args.rounds} --transitions {args.transitions}`",
                f"pogrl sample+update {rates['ours']:.1f}/s vs SB3 SAC.train {rates['sb3']:.1f}/s per CPU-second = "
                f"{ratio:.2f}x (target 2x); update {update_ms:.1f} ms against a floor of {floor_ms:.1f} ms "
-               f"({flops / 1e6:.0f} MFLOP at {rates['matmul']:.0f} GFLOP/s) = {efficiency:.0%} (target 60%)")
+               f"({flops / 1e6:.0f} MFLOP at {rates['matmul']:.0f} GFLOP/s) = {efficiency:.0%} (target 60%); "
+               f"{top_calls} ATen calls per update ({all_calls} with nested); matmul_dtype=bfloat16: "
+               f"{rates['ours_bf16']:.1f}/s = {ratio_bf16:.2f}x")
+    print(f"ratio pogrl (bfloat16 matmuls) / SB3: {ratio_bf16:.2f}")
     print(f"ratio pogrl / SB3: {ratio:.2f}")
 
 

@@ -32,7 +32,8 @@ from typing import Any
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from pogrl.proto import PROTOCOL_MAJOR, Decoder, Keys, MixingState, PolicySpec, PolicyWeights, TrajectoryChunk, encode
+from pogrl.proto import PROTOCOL_MAJOR, Keys, MixingState, PolicySpec, PolicyWeights, encode
+from pogrl.proto.codec import chunk_decoder
 
 RUN = "bench-scaling"
 KEYS = Keys(RUN)
@@ -105,7 +106,7 @@ class FakeLearner:
         self.counts: dict[str, int] = {}
         self.lock = threading.Lock()
         self.stop = threading.Event()
-        self.decoder = Decoder(TrajectoryChunk)
+        self.decoder = chunk_decoder()  # chunks or (minor 8) bulks
         self.chunks = bus.subscribe(KEYS.all_chunks)
         bus.serve(KEYS.weights, lambda: self.payload)
         bus.token(KEYS.alive("learner", "bench"))

@@ -34,8 +34,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import queue
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.metadata import version
 from pathlib import Path
@@ -47,8 +50,11 @@ import torch
 
 import pogrl.actor.tasks  # noqa: F401  (registers pogrl/* ids)
 from pogrl.actor.tasks import make_task
+from pogrl.actor.tasks.gym_env import make_env as make_task_env
 from pogrl.actor.tasks.paper_results import paper_steps
 from pogrl.actor.tasks.registration import ENVIRONMENTS
+from pogrl.actor.tasks.view import View
+from pogrl.learner.ppo.config import PPOConfig
 from pogrl.learner.sac.config import SACConfig
 
 GYM_IDS = {task: env_id for env_id, task in ENVIRONMENTS.items()}
@@ -190,16 +196,121 @@ def make_vec_env(task: str, view: str, length: int, options: Options, tally: Epi
     """`options.envs` logged environments in this process (one core, as one of our actors), standardised
     with `options.obs_norm`, rewards scaled with `options.reward_norm`; the tally sits inside, so it counts
     the environment's own rewards."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize
 
-    def make_env() -> gym.Env[Any, Any]:
-        return EpisodeLog(gym.make(GYM_IDS[task], view=view, history_length=length), tally)
-
-    env = DummyVecEnv([make_env] * options.envs)
+    env = logged_vec_env(lambda: gym.make(GYM_IDS[task], view=view, history_length=length), options.envs, tally)
     if options.obs_norm or options.reward_norm:
         return VecNormalize(env, norm_obs=options.obs_norm, norm_reward=options.reward_norm, clip_obs=OBS_CLIP,
                             gamma=REWARD_GAMMA)
     return env
+
+
+def logged_vec_env(make: Callable[[], gym.Env[Any, Any]], envs: int, tally: EpisodeTally) -> Any:
+    """SB3's DummyVecEnv of `envs` environments from `make`, each counted in `tally`."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    return DummyVecEnv([lambda: EpisodeLog(make(), tally)] * envs)
+
+
+ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
+
+
+def sb3_ppo_kwargs(config: PPOConfig, envs: int) -> dict[str, Any]:
+    """SB3 PPO's arguments for the update our PPO makes with `config` when `envs` environments fill its batch:
+    the same samples per update, minibatch, epochs, losses, clip, optimiser step and separate networks."""
+    if config.batch_steps % envs:
+        raise ValueError(f"a batch of {config.batch_steps} samples does not split over {envs} environments")
+    if config.obs_norm or config.critic_view != "same":
+        raise ValueError("SB3 PPO has no counterpart of obs_norm or an asymmetric critic")
+    return {"n_steps": config.batch_steps // envs, "batch_size": config.batch_steps // config.minibatches,
+            "n_epochs": config.epochs, "gamma": config.gamma, "gae_lambda": config.gae_lambda,
+            "learning_rate": config.lr, "clip_range": config.clip, "ent_coef": config.entropy_coef,
+            "vf_coef": config.value_coef, "max_grad_norm": config.max_grad_norm,
+            "normalize_advantage": config.normalize_advantages,
+            "policy_kwargs": {"net_arch": {"pi": list(config.hidden), "vf": list(config.hidden)},
+                              "activation_fn": ACTIVATIONS[config.activation]}}
+
+
+def sb3_sac_kwargs(config: SACConfig, envs: int) -> dict[str, Any]:
+    """SB3 SAC's arguments for our SAC with `config` fed by `envs` environments: as many gradient steps per
+    sample, the same replay, batch, learning rate, temperature and target updates."""
+    steps = config.updates_per_step * envs
+    if steps != int(steps) or config.critic_view != "same":
+        raise ValueError(f"SB3 SAC makes whole gradient steps per vector step ({steps}) and no asymmetric critic")
+    return {"buffer_size": config.buffer_size, "batch_size": config.batch_size, "learning_rate": config.lr,
+            "gamma": config.gamma, "tau": config.tau, "train_freq": 1, "gradient_steps": int(steps),
+            "target_update_interval": config.target_update_interval, "learning_starts": config.learning_starts,
+            "ent_coef": f"auto_{config.init_alpha}",
+            "target_entropy": "auto" if config.target_entropy is None else config.target_entropy,
+            "policy_kwargs": {"net_arch": list(config.hidden), "activation_fn": ACTIVATIONS[config.activation]}}
+
+
+@dataclass(frozen=True)
+class MatchedRun:
+    """An SB3 run that mirrors one of ours: its task (our `make_env`, the same mask and history), as many
+    environments as our actors step together, and our algorithm's settings."""
+
+    task: str
+    mask: str | None
+    view: View
+    history: int
+    envs: int
+    settings: PPOConfig | SACConfig  # PPO's or SAC's
+    steps: int
+    seed: int
+
+
+def matched_model(run: MatchedRun, tally: EpisodeTally) -> Any:
+    """SB3's PPO or SAC for `run`, on its environments, each counted in `tally`."""
+    from stable_baselines3 import PPO, SAC
+
+    env = logged_vec_env(lambda: make_task_env(run.task, view=run.view, history_length=run.history, mask=run.mask),
+                         run.envs, tally)
+    if isinstance(run.settings, PPOConfig):
+        return PPO("MlpPolicy", env, seed=run.seed, verbose=0, device="cpu", **sb3_ppo_kwargs(run.settings, run.envs))
+    return SAC("MlpPolicy", env, seed=run.seed, verbose=0, device="cpu", **sb3_sac_kwargs(run.settings, run.envs))
+
+
+def train_matched(run: MatchedRun) -> dict[str, Any]:
+    """Train `run` in this process (one torch thread): learn()'s wall time and the tally's record."""
+    torch.set_num_threads(1)
+    tally = EpisodeTally(make_task(run.task).discount)
+    model = matched_model(run, tally)
+    started = time.monotonic()
+    model.learn(total_timesteps=run.steps)
+    learn_s = time.monotonic() - started
+    model.get_env().close()
+    return {"learn_s": learn_s, **tally.record()}
+
+
+def _session_child(target: Callable[..., Any], args: tuple[Any, ...], result: Any) -> None:
+    os.setsid()  # its own session, as each pogrl process has: the kernel's autogroups then share CPU alike
+    result.put(target(*args))
+
+
+def in_own_session(target: Callable[..., Any], *args: Any) -> tuple[Any, float]:
+    """`target(*args)` in a spawned child process of its own session: its result, and the seconds from the
+    spawn to the result (the child's interpreter start and imports included). RuntimeError naming the exit
+    code when the child dies first (its traceback is on stderr)."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    result = ctx.Queue()
+    started = time.monotonic()
+    child = ctx.Process(target=_session_child, args=(target, args, result))
+    child.start()
+    try:
+        while True:
+            try:
+                return result.get(timeout=5.0), time.monotonic() - started
+            except queue.Empty:
+                if not child.is_alive():
+                    raise RuntimeError(f"the peer process exited with code {child.exitcode} before it finished "
+                                       "(its traceback is above)") from None
+    finally:
+        child.join(60)
+        if child.is_alive():
+            child.terminate()
 
 
 def run_one(task: str, algo: str, view: str, seed: int, steps: int, options: Options) -> dict[str, Any] | None:

@@ -18,9 +18,13 @@ TINY: dict[str, list[str]] = {
     "bench_chunk_build.py": ["--calls", "20", "--rounds", "1"],
     "bench_cli_startup.py": ["--repeat", "1"],
     "bench_copos_update.py": ["--rounds", "1"],
+    "bench_end_to_end.py": ["--tasks", "cartpole", "--steps", "512", "--tiny"],
+    "bench_learner_group.py": ["--updates", "1", "--batch", "128", "--sac-updates", "8"],
     "bench_mujoco_wrappers.py": ["--steps", "100", "--rounds", "1"],
     "bench_onpolicy_wallclock.py": ["--steps", "2000"],
     "bench_rocksample.py": ["--boards", "16", "--steps", "20", "--rounds", "1"],
+    "bench_sample_efficiency.py": ["--tasks", "pendulum-sac,cartpole-ppo", "--seeds", "1", "--steps", "512",
+                                   "--tiny"],
     "bench_sac_gpu.py": ["--updates", "5", "--rounds", "1", "--transitions", "2000"],
     "bench_sac_update.py": ["--updates", "5", "--rounds", "1", "--transitions", "2000"],
     "bench_startup.py": ["--steps", "256"],
@@ -36,6 +40,9 @@ def test_every_benchmark_has_a_smoke_run() -> None:
 def test_the_benchmark_runs_at_tiny_sizes(script: str) -> None:
     if script == "bench_onpolicy_wallclock.py" and importlib.util.find_spec("sb3_contrib") is None:
         pytest.skip("its TRPO side needs sb3-contrib (the peers extra)")
+    if script in ("bench_end_to_end.py", "bench_sample_efficiency.py") and importlib.util.find_spec(
+            "stable_baselines3") is None:
+        pytest.skip("its SB3 side needs stable-baselines3 (the peers extra)")
     result = subprocess.run([sys.executable, script, *TINY[script]], cwd=BENCHMARKS, capture_output=True,
                             text=True, timeout=240)
     assert result.returncode == 0, result.stderr[-3000:]

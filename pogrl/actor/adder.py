@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pogrl.proto import PROTOCOL_MAJOR, ProtocolError, TrajectoryChunk
@@ -18,6 +20,44 @@ def _check_finite(*rows: tuple[str, np.ndarray, np.dtype]) -> None:
     bad = [name for name, values, stored in rows
            if stored.kind == "f" and not np.isfinite(np.asarray(values, stored)).all()]
     raise ProtocolError("nonfinite", f"{', '.join(bad)} holds NaN or infinity")
+
+
+def _ragged(envs: np.ndarray, counts: np.ndarray, capacity: int) -> np.ndarray:
+    """Flat indices (environment * capacity + row) of rows 0..counts[j]-1 of each envs[j], in order."""
+    starts = np.cumsum(counts) - counts
+    return np.repeat(envs * capacity - starts, counts) + np.arange(int(starts[-1] + counts[-1]) if len(counts) else 0)
+
+
+def _rows(array: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """The rows of an [envs, capacity, ...] array at flat indices (np.take: several times faster than
+    indexing by (environment, row) pairs)."""
+    return array.reshape(-1, *array.shape[2:]).take(flat, axis=0)
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Chunks of several environments as one set of arrays (what a TrajectoryBulk carries): per segment
+    its environment, episode, first step, context rows and rows (context included, bootstrap row not); the
+    per-row arrays concatenated, and the observation arrays with each segment's bootstrap row."""
+
+    env_index: np.ndarray
+    episode_id: np.ndarray
+    first_step: np.ndarray
+    n_context: np.ndarray
+    rows: np.ndarray
+    full_obs: np.ndarray
+    partial_obs: np.ndarray
+    acted_partial: np.ndarray
+    actions: np.ndarray
+    log_probs: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    policy_state: np.ndarray | None
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.rewards)
 
 
 class VectorAdder:
@@ -53,6 +93,9 @@ class VectorAdder:
         self._truncated = np.zeros((num_envs, rows), bool)
         self._states: np.ndarray | None = None  # recurrent: [envs, 4, hidden] (h, c) before the first pending row
         self._has_state = np.zeros(num_envs, bool)
+        self.bulk = False  # add and flush put Segments (for a TrajectoryBulk) in `taken` instead of making chunks
+        self.taken: list[Segments] = []
+        self._taken_rows = 0
 
     @property
     def capacity(self) -> int:
@@ -110,13 +153,76 @@ class VectorAdder:
         due = ended | (self._n - 1 >= self.max_rows)
         if not due.any():
             return []
+        if self.bulk:
+            envs = np.flatnonzero(due)
+            self._put(self.segments(envs, ended[envs]))
+            return []
         return [self._chunk(i, policy_version, seq + k, bool(ended[i]))
                 for k, i in enumerate(np.flatnonzero(due).tolist())]
 
     def flush(self, policy_version: int, seq: int) -> list[TrajectoryChunk]:
         """Chunks of every environment's pending rows (none for an environment without any), numbered from
-        `seq`; the episodes go on after them."""
-        return [self._chunk(i, policy_version, seq + k) for k, i in enumerate(np.flatnonzero(self._n > 1).tolist())]
+        `seq` (bulk mode: their Segments go to `taken`); the episodes go on after them."""
+        envs = np.flatnonzero(self._n > 1)
+        if self.bulk:
+            if len(envs):
+                self._put(self.segments(envs, np.zeros(len(envs), bool)))
+            return []
+        return [self._chunk(i, policy_version, seq + k) for k, i in enumerate(envs.tolist())]
+
+    def _put(self, segments: Segments) -> None:
+        self.taken.append(segments)
+        self._taken_rows += segments.n_rows
+
+    def take(self, at_least: int = 1) -> list[Segments]:
+        """The taken Segments, once they hold `at_least` rows (else none, and they stay)."""
+        if not self.taken or self._taken_rows < at_least:
+            return []
+        taken, self.taken, self._taken_rows = self.taken, [], 0
+        return taken
+
+    def segments(self, envs: np.ndarray, ended: np.ndarray) -> Segments:
+        """The pending rows of environments `envs` (ascending) as one set of arrays, as their chunks would
+        carry them, gathered in one pass per array; afterwards as `_chunk` leaves each environment."""
+        assert self._full is not None
+        assert self._partial is not None
+        assert self._actions is not None
+        n_context, n = self._n_context[envs], self._n[envs]
+        obs_rows = _ragged(envs, n_context + n, self.capacity)
+        rows = _ragged(envs, n_context + n - 1, self.capacity)
+        states = None
+        if self._states is not None:
+            states = self._states[envs]
+            self._has_state[envs] = False
+        segments = Segments(
+            env_index=envs.astype(np.int64), episode_id=self.episode_ids[envs], first_step=self._step[envs],
+            n_context=n_context, rows=n_context + n - 1,
+            full_obs=_rows(self._full, obs_rows), partial_obs=_rows(self._partial, obs_rows),
+            acted_partial=_rows(self._acted, obs_rows), actions=_rows(self._actions, rows),
+            log_probs=_rows(self._log_probs, rows), rewards=_rows(self._rewards, rows),
+            terminated=_rows(self._terminated, rows), truncated=_rows(self._truncated, rows),
+            policy_state=states,
+        )
+        self._step[envs] += n - 1
+        self._n_context[envs[ended]], self._n[envs[ended]] = 0, 0
+        self._keep_context(envs[~ended])
+        return segments
+
+    def _keep_context(self, envs: np.ndarray) -> None:
+        """After their chunk, the newest min(context, acted) acted rows of `envs` and their bootstrap row move
+        to the head of the arrays (what `_chunk` does one environment at a time)."""
+        if not len(envs):
+            return
+        acted = self._n_context[envs] + self._n[envs] - 1
+        keep = np.minimum(self.context, acted)
+        dst = _ragged(envs, keep + 1, self.capacity)
+        src = dst + np.repeat(acted - keep, keep + 1)
+        for array in (self._full, self._partial, self._acted, self._actions, self._log_probs, self._rewards,
+                      self._terminated, self._truncated):
+            assert array is not None
+            flat = array.reshape(-1, *array.shape[2:])  # a view: the arrays are contiguous
+            flat[dst] = flat.take(src, axis=0)
+        self._n_context[envs], self._n[envs] = keep, 1
 
     def _chunk(self, i: int, policy_version: int, seq: int, ended: bool = False) -> TrajectoryChunk:
         """The chunk of environment i's pending rows; nothing is kept after it if `ended` (the next call

@@ -8,12 +8,14 @@ from typing import TYPE_CHECKING
 import gymnasium as gym
 import numpy as np
 
-from pogrl.actor.adder import VectorAdder
+from pogrl.actor.adder import Segments, VectorAdder
 from pogrl.actor.observation import ObservationModel, Stage
 from pogrl.actor.observation.base import is_stateless, views_of_rows
 from pogrl.actor.tasks import Task
 from pogrl.policy.history import HistoryLayout, HistoryWindow
-from pogrl.proto import TrajectoryChunk
+from pogrl.proto import NDArray, TrajectoryBulk, TrajectoryChunk
+from pogrl.proto.bulk import split
+from pogrl.proto.version import PROTOCOL_MAJOR
 
 if TYPE_CHECKING:
     from pogrl.policy.acting import AnyActingPolicy
@@ -28,6 +30,7 @@ class ActorSettings:
     chunk_rows: int = 64  # new rows after which a chunk is sent even if the episode goes on
     seed: int = 0  # seeds environments, view draws and action sampling
     id_base: int = 0  # first chunk seq and episode id; a restarted actor must start above its predecessor
+    bulk_rows: int = 0  # bulk mode: a TrajectoryBulk is sent once its rows reach this (0: chunk_rows * num_envs)
 
 
 def layout_for(space: gym.Space, obs_dim: int, history_length: int) -> HistoryLayout:
@@ -70,6 +73,7 @@ class ActorCore:
         self._bounds = (space.low, space.high) if isinstance(space, gym.spaces.Box) else None  # actions are clipped
         self.rng = np.random.default_rng([settings.seed, 1])
         self.history = HistoryWindow(self.layout, settings.num_envs)
+        self._view_histories: tuple[HistoryWindow, HistoryWindow] | None = None  # (full, partial): a teacher's run
         self.adder = VectorAdder(settings.run_id, settings.actor_id, settings.num_envs, settings.history_length,
                                  settings.chunk_rows)
         self.env_steps = 0
@@ -79,6 +83,35 @@ class ActorCore:
         self._version = 0  # policy version of the unsent rows
         self._acted = np.zeros(settings.num_envs, dtype=bool)
         self._started = False
+        self._bulk_rows = settings.bulk_rows or settings.chunk_rows * settings.num_envs
+
+    @property
+    def bulk(self) -> bool:
+        """Whether finished chunks go out as TrajectoryBulk messages (a learner of minor 8 on takes them)."""
+        return self.adder.bulk
+
+    def use_bulk(self, on: bool) -> list[TrajectoryChunk | TrajectoryBulk]:
+        """Switch bulk mode; what was held for a bulk leaves as chunks when it is turned off."""
+        if on == self.adder.bulk:
+            return []
+        held = [] if on else self._emit(self._version)
+        self.adder.bulk = on
+        return [chunk for bulk in held for chunk in self._split(bulk)]
+
+    def _split(self, bulk: TrajectoryChunk | TrajectoryBulk) -> list[TrajectoryChunk]:
+        assert isinstance(bulk, TrajectoryBulk)
+        chunks = split(bulk, bulk.seq)
+        self._seq = bulk.seq + len(chunks)
+        return chunks
+
+    def _emit(self, version: int, at_least: int = 1) -> list[TrajectoryChunk | TrajectoryBulk]:
+        """The taken Segments as one bulk of `version` numbered `self._seq`, once they hold `at_least` rows."""
+        taken = self.adder.take(at_least)
+        if not taken:
+            return []
+        bulk = _bulk_of(taken, self.settings.run_id, self.settings.actor_id, self._seq, version)
+        self._seq += 1
+        return [bulk]
 
     def _begin(self) -> None:
         """Reset every environment; deferred to the first step so the first views use its p_partial."""
@@ -121,6 +154,10 @@ class ActorCore:
     def _push(self, full: np.ndarray, partial: np.ndarray, prev: np.ndarray, start: np.ndarray) -> None:
         acted_obs = np.where(self._acted[:, None], partial, full)
         self.history.push(acted_obs, self._acted, prev, start)
+        if self._view_histories is not None:
+            full_window, partial_window = self._view_histories
+            full_window.push(full, np.zeros(len(full), dtype=bool), prev, start)
+            partial_window.push(partial, np.ones(len(full), dtype=bool), prev, start)
         self._newest = (full, prev, start)  # for a recurrent policy whose critic reads full-view frames
 
     def _full_frames(self) -> np.ndarray:
@@ -128,17 +165,24 @@ class ActorCore:
         full, prev, start = self._newest
         return self.layout.frames(full, np.zeros(len(full), dtype=bool), np.where(start[:, None], 0.0, prev))
 
-    def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk]:
-        """One step of every environment; returns the chunks that became complete."""
+    def step(self, policy: AnyActingPolicy, p_partial: float) -> list[TrajectoryChunk | TrajectoryBulk]:
+        """One step of every environment; returns the chunks that became complete (bulk mode: a bulk once
+        the finished chunks hold `bulk_rows` rows)."""
         self._p_partial = p_partial
         chunks = self.flush(self._version) if policy.version != self._version else []
         self._version = policy.version
         if not self._started:
+            if getattr(policy, "needs_view_histories", False):  # the student and its teacher read one view each
+                n = self.settings.num_envs
+                self._view_histories = (HistoryWindow(self.layout, n), HistoryWindow(self.layout, n))
             self._begin()
         states = policy.state_rows(self.settings.num_envs)
         if states is not None:
             self.adder.set_policy_states(states)
-        if getattr(policy, "needs_full_frames", False):
+        if self._view_histories is not None and hasattr(policy, "act_views"):
+            full_window, partial_window = self._view_histories
+            actions, log_probs = policy.act_views(self._acted, partial_window.inputs(), full_window.inputs())
+        elif getattr(policy, "needs_full_frames", False):
             actions, log_probs = policy.act(self.history.inputs(), self._full_frames())  # type: ignore[call-arg]
         else:
             actions, log_probs = policy.act(self.history.inputs())
@@ -169,11 +213,36 @@ class ActorCore:
         self._acted = next_acted
         self._push(next_full, next_partial, prev, done)
         policy.reset(done)
+        if self.adder.taken:
+            chunks += self._emit(self._version, self._bulk_rows)
         return chunks
 
-    def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk]:
-        """Chunks of every environment's unsent rows, tagged with the version that acted them."""
-        return self._numbered(self.adder.flush(self._version if policy_version is None else policy_version, self._seq))
+    def flush(self, policy_version: int | None = None) -> list[TrajectoryChunk | TrajectoryBulk]:
+        """Chunks (bulk mode: one bulk) of every environment's unsent rows, tagged with the version that acted
+        them."""
+        version = self._version if policy_version is None else policy_version
+        chunks: list[TrajectoryChunk | TrajectoryBulk] = []
+        chunks += self._numbered(self.adder.flush(version, self._seq))
+        if self.adder.bulk:
+            chunks += self._emit(version)
+        return chunks
 
     def close(self) -> None:
         self.envs.close()
+
+
+def _bulk_of(taken: list[Segments], run_id: str, actor_id: str, seq: int, version: int) -> TrajectoryBulk:
+    """One TrajectoryBulk of the Segments, in order (built checked: once per many vector steps)."""
+    def joined(name: str) -> NDArray:
+        return NDArray.from_numpy(np.concatenate([getattr(t, name) for t in taken]))
+
+    rows = np.concatenate([t.rows for t in taken])
+    states = None if taken[0].policy_state is None else joined("policy_state")
+    return TrajectoryBulk(
+        v=PROTOCOL_MAJOR, run_id=run_id, actor_id=actor_id, seq=seq, policy_version=version,
+        env_index=joined("env_index"), episode_id=joined("episode_id"), first_step=joined("first_step"),
+        n_context=joined("n_context"), offsets=NDArray.from_numpy(np.concatenate([[0], np.cumsum(rows)])),
+        full_obs=joined("full_obs"), partial_obs=joined("partial_obs"), acted_partial=joined("acted_partial"),
+        actions=joined("actions"), log_probs=joined("log_probs"), rewards=joined("rewards"),
+        terminated=joined("terminated"), truncated=joined("truncated"), policy_state=states,
+    )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 
-from pogrl.proto import ActorCredit, TrajectoryChunk
+from pogrl.proto import ActorCredit, TrajectoryBulk, TrajectoryChunk
 
 
 class CreditLedger:
@@ -21,7 +21,7 @@ class CreditLedger:
         self._in_flight: deque[tuple[int, int]] = deque()  # (seq, new rows) of sent chunks, in seq order
         self._delivered = 0  # new rows of this process's chunks the learner has seen
 
-    def sent(self, chunk: TrajectoryChunk) -> None:
+    def sent(self, chunk: TrajectoryChunk | TrajectoryBulk) -> None:
         self._in_flight.append((chunk.seq, chunk.n_new))
 
     def spent(self, credit: ActorCredit, stepped: int) -> int:

@@ -26,8 +26,10 @@ from pogrl.cli.options import (
     SetOpt,
     StepsOpt,
     TaskOpt,
+    TeacherOpt,
     TrainConfigOpt,
     config_or_exit,
+    teacher_sets,
 )
 from pogrl.cli.policy import register as register_policy
 from pogrl.cli.probe import register as register_probe
@@ -51,6 +53,7 @@ register_secrets(app)
 ConfigOpt = Annotated[Path | None, typer.Option("--config", help="YAML run config; flags override it.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:7447.")]
 ParentOpt = Annotated[int | None, typer.Option("--parent-pid", hidden=True)]
+LearnersOpt = Annotated[int | None, typer.Option(help="Data-parallel learner processes (ppo, sac; docs/scaling.md).")]
 
 
 def _show_version(value: bool) -> None:
@@ -80,10 +83,12 @@ def train(
     obs: ObsOpt = None,
     steps: StepsOpt = None,
     actors: ActorsOpt = None,
+    learners: LearnersOpt = None,
     seed: SeedOpt = None,
     mask: MaskOpt = None,
     n_mix: NMixOpt = None,
     guided_mode: GuidedModeOpt = None,
+    teacher: TeacherOpt = None,
     run_dir: Annotated[Path, typer.Option(help="Where config, metrics, policy and summary go.")] = Path("runs/latest"),
     config: TrainConfigOpt = None,
     set_items: SetOpt = None,
@@ -99,6 +104,10 @@ def train(
 ) -> None:
     """Train on this machine: a router, the scheduler, the learner and K actors."""
     started_at = time.time()  # the origin of the summary's time_to_first_sample_s / time_to_first_update_s
+    if not in_process and resume is None and config is None and not any("warm_start" in i for i in set_items or ()):
+        from pogrl.services.runtime.warm import start_early
+
+        start_early(algo)
     from pogrl.services.config.settings import ConfigError
     from pogrl.services.runtime.launcher import (
         CONFIG_FILE,
@@ -117,10 +126,12 @@ def train(
         if resume is not None:
             run_config, run_dir = resume_config(resume, steps=steps, actors=actors), resume
         else:
-            run_config = config_or_exit(config, set_items or (), task=task, algo=algo, obs=obs, steps=steps,
-                                        actors=actors, seed=seed, mask=mask, n_mix=n_mix, guided_mode=guided_mode,
+            run_config = config_or_exit(config, [*(set_items or ()), *teacher_sets(teacher)], task=task, algo=algo,
+                                        obs=obs, steps=steps,
+                                        actors=actors, learners=learners, seed=seed, mask=mask, n_mix=n_mix,
+                                        guided_mode=guided_mode,
                                         log=log.split(",") if log else None)
-        _check_run(run_config, in_process, run_dir)
+        _check_run(run_config, in_process, run_dir, teacher)
         if api:
             typer.echo(f"status API and dashboard: http://127.0.0.1:{api_port}/", err=True)
         summary = runner(run_config, run_dir, progress=progress, resume=resume is not None,
@@ -188,13 +199,17 @@ def scheduler(
            lambda bus, stop: SchedulerService(bus, run_config, run_dir=run_dir, resume=resume).run(stop))
 
 
-def _check_run(config: RunConfig, in_process: bool, run_dir: Path) -> None:
+def _check_run(config: RunConfig, in_process: bool, run_dir: Path, teacher: Path | None = None) -> None:
     """Bad input fails here, before anything starts or prints. No local actor is the robot workflow (external
     actors attach to the run's router); in one process nothing can attach, so the run would wait forever."""
     from pogrl.services.config.settings import ConfigError
     from pogrl.services.runtime.launcher import check_task
 
     check_task(config)
+    if teacher is not None and getattr(config.algo_settings, "teacher", None) is None:
+        raise ConfigError(f"--teacher goes with an algorithm that takes a teacher (--algo distill); algo is "
+                          f"{config.algo}")
+    _check_policy(config)
     if config.actors >= 1:
         return
     if in_process:
@@ -202,6 +217,20 @@ def _check_run(config: RunConfig, in_process: bool, run_dir: Path) -> None:
                           "in-process run); use --actors >= 1")
     typer.echo(f"--actors 0: no local actor; the run waits for external actors (e.g. pogrl robot --run-dir "
                f"{run_dir}) to attach", err=True)
+
+
+def _check_policy(config: RunConfig) -> None:
+    """The run's policy, and a teacher's, must fit the task (a teacher trained on another task is a config error)."""
+    from pogrl.actor.core import task_layout
+    from pogrl.learner.policy_spec import expected_policy_spec
+    from pogrl.services.config.settings import ConfigError
+
+    layout = task_layout(config.make_task(), config.policy_history_length)
+    try:
+        expected_policy_spec(config, layout)
+        config.algorithm.teacher_spec(config.algo_settings, layout)
+    except ValueError as error:
+        raise ConfigError(f"invalid config: {error}") from error
 
 
 def _check_scheduler_state(run_dir: Path, run_id: str) -> None:
@@ -232,19 +261,51 @@ def learner(
     resume: Annotated[bool, typer.Option(help="Start from RUN_DIR's checkpoint.")] = False,
     resume_if_present: Annotated[bool, typer.Option(
         help="Start from RUN_DIR's checkpoint when there is one, fresh otherwise (a restarted container).")] = False,
+    rank: Annotated[int, typer.Option(help="This learner's rank in a group of the config's `learners`.")] = 0,
+    world_size: Annotated[int | None, typer.Option(help="The group's size (default and only value: the config's "
+                                                        "learners).")] = None,
+    group_host: Annotated[str, typer.Option(help="Where rank 0 hosts the group's TCP store.")] = "127.0.0.1",
+    group_port: Annotated[int, typer.Option(help="The TCP store's port (learners > 1).")] = 0,
     parent_pid: ParentOpt = None,
 ) -> None:
-    """The learner: trains on chunks, publishes weights."""
+    """The learner (or one rank of a learner group): trains on chunks, publishes weights."""
     from pogrl.services.bus.security import LEARNER_USER
     from pogrl.services.roles.learner_service import LearnerService
     from pogrl.services.runtime.role import bus_settings_for, serve_role
 
     run_config = _config(config)
+    spec = _group_spec(run_config.learners, rank, world_size, group_host, group_port)
     if run_dir:
         run_dir.mkdir(parents=True, exist_ok=True)
     resume = resume or (resume_if_present and checkpoint_present(run_dir))
-    serve_role(bus_settings_for(run_config, connect, LEARNER_USER), parent_pid,
-           lambda bus, stop: LearnerService(bus, run_config, run_dir, resume=resume).run(stop))
+
+    def body(bus: Any, stop: threading.Event) -> None:
+        from pogrl.learner.group import LearnerGroup
+
+        group = None if spec is None else LearnerGroup(spec)
+        try:
+            LearnerService(bus, run_config, run_dir, resume=resume, group=group).run(stop)
+        finally:
+            if group is not None:
+                group.close()
+
+    serve_role(bus_settings_for(run_config, connect, LEARNER_USER), parent_pid, body)
+
+
+def _group_spec(learners: int, rank: int, world_size: int | None, host: str, port: int) -> Any:
+    """A learner group rank's GroupSpec (None for one learner); a one-line error (exit 2) for what does not fit."""
+    if world_size is not None and world_size != learners:
+        typer.echo(f"--world-size {world_size} differs from the config's learners {learners}", err=True)
+        raise typer.Exit(2)
+    if learners == 1:
+        return None
+    from pogrl.learner.group import GroupSpec
+
+    try:
+        return GroupSpec(rank=rank, world=learners, port=port, host=host)
+    except ValueError as error:
+        typer.echo(f"learner group: {error} (--rank, --group-port)", err=True)
+        raise typer.Exit(2) from error
 
 
 @app.command()

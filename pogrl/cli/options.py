@@ -3,6 +3,7 @@ them. Importing this module imports neither torch nor gymnasium: `pogrl --help` 
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -33,6 +34,14 @@ MaskOpt = Annotated[str | None, typer.Option(help="Dims zeroed in the partial vi
 NMixOpt = Annotated[int | None, typer.Option(help="Guided: samples until p_partial is 1.")]
 GuidedModeOpt = Annotated[GuidedMode | None, typer.Option(
     help="Guided, on-policy: act (each step's view drawn on the actor) or relabel (paper's Algorithm 1).")]
+TeacherOpt = Annotated[Path | None, typer.Option(
+    metavar="RUN_DIR", help="--algo distill: the teacher, a run directory (or its policy.pt) whose policy acts on "
+                            "this task's full view (distill.teacher).")]
+
+
+def teacher_sets(teacher: Path | None) -> list[str]:
+    """The `--set` item of `--teacher`: its absolute path as distill.teacher (a JSON string is YAML)."""
+    return [] if teacher is None else [f"distill.teacher={json.dumps(str(teacher.expanduser().absolute()))}"]
 
 
 def config_or_exit(path: Path | None, sets: Sequence[str] = (), **overrides: Any) -> RunConfig:

@@ -19,11 +19,13 @@ from pogrl.policy.history import HistoryLayout
 from pogrl.policy.networks import tensors_from_module
 from pogrl.proto import (
     PROTOCOL_MAJOR,
+    PROTOCOL_MINOR,
     PolicySpec,
     PolicyWeights,
     ProtocolError,
     RejectReason,
     SampleReport,
+    TrajectoryBulk,
     TrajectoryChunk,
 )
 
@@ -102,8 +104,8 @@ class LearnerCore(ABC):
         """Training is due now (the service then works before waiting for more messages)."""
 
     @abstractmethod
-    def ingest(self, chunk: TrajectoryChunk) -> None:
-        """Take a decoded chunk; raise ProtocolError when it is not used."""
+    def ingest(self, chunk: TrajectoryChunk | TrajectoryBulk) -> None:
+        """Take a decoded chunk or bulk (counted as one unit, by its seq); raise ProtocolError when it is not used."""
 
     @abstractmethod
     def work(self, schedule: Schedule) -> dict[str, float | None] | None:
@@ -116,7 +118,7 @@ class LearnerCore(ABC):
     @abstractmethod
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
-    def admit(self, chunk: TrajectoryChunk) -> None:
+    def admit(self, chunk: TrajectoryChunk | TrajectoryBulk) -> None:
         """Count a chunk once (raises ProtocolError 'duplicate' for a repeat) and its episode's return.
 
         Episode returns count every chunk seen once, trained on or not: the episode happened.
@@ -124,9 +126,12 @@ class LearnerCore(ABC):
         if not self._seen.setdefault(chunk.actor_id, SeenSeqs()).add(chunk.seq):
             self.counters.duplicates += 1
             raise ProtocolError("duplicate", f"chunk {chunk.actor_id}/{chunk.seq} already ingested")
-        self.episodes.add(chunk)
+        if isinstance(chunk, TrajectoryBulk):
+            self.episodes.add_bulk(chunk)
+        else:
+            self.episodes.add(chunk)
 
-    def check_lag(self, chunk: TrajectoryChunk) -> int:
+    def check_lag(self, chunk: TrajectoryChunk | TrajectoryBulk) -> int:
         """The chunk's policy lag; raises (and counts) ProtocolError 'policy_lag' when it is over the limit."""
         try:
             return check_policy_lag(self.counters.policy_version, chunk.policy_version, self.max_policy_lag)
@@ -141,7 +146,7 @@ class LearnerCore(ABC):
         self.counters.dropped_samples[reason] += samples
         return ProtocolError(reason, detail)
 
-    def accept(self, chunk: TrajectoryChunk, lag: int) -> None:
+    def accept(self, chunk: TrajectoryChunk | TrajectoryBulk, lag: int) -> None:
         """Count a chunk's new samples as accepted (the global counter) and their lag."""
         self.counters.accepted_samples += chunk.n_new
         self.lag.add(lag, chunk.n_new)
@@ -216,6 +221,7 @@ class LearnerCore(ABC):
             spec=spec,
             tensors=tensors_from_module(module),
             epoch=self.epoch,
+            minor=PROTOCOL_MINOR,
         )
 
     def report(self) -> SampleReport:

@@ -17,9 +17,11 @@ def minibatch_epochs(
     model: nn.Module,
     optimizer: torch.optim.Optimizer,
     max_grad_norm: float,
+    grad_hook: Callable[[torch.optim.Optimizer], None] | None = None,
 ) -> dict[str, float]:
     """One optimiser step per minibatch of the n indices (a last batch may hold fewer than
-    `minibatches`); the mean of each diagnostic over the last epoch."""
+    `minibatches`); the mean of each diagnostic over the last epoch. `grad_hook` runs between backward
+    and clipping (a learner group averages the gradients there)."""
     minibatches = max(1, min(minibatches, n))
     size = max(1, n // minibatches)
     last_epoch: list[dict[str, float]] = []
@@ -29,6 +31,8 @@ def minibatch_epochs(
             loss, info = loss_fn(order[start : start + size])
             optimizer.zero_grad()
             loss.backward()
+            if grad_hook is not None:
+                grad_hook(optimizer)
             torch.nn.utils.clip_grad_norm_(model.parameters(), max_grad_norm)
             optimizer.step()
             if epoch == epochs - 1:

@@ -13,8 +13,9 @@ from pogrl.learner.actor_ledger import ActorLedger
 from pogrl.learner.base import OffPolicyAgent
 from pogrl.learner.core import LearnerCore
 from pogrl.learner.replay import ReplayBuffer
+from pogrl.learner.staleness import PolicyLag
 from pogrl.policy.history import HistoryLayout
-from pogrl.proto import PolicySpec, SampleReport, TrajectoryChunk
+from pogrl.proto import PolicySpec, SampleReport, TrajectoryBulk, TrajectoryChunk
 
 UPDATES_PER_WORK = 4  # gradient steps per call of `work`: the service drains its inbox and reports between
 
@@ -50,6 +51,7 @@ class OffPolicyLearner(LearnerCore):
         self._iteration_started = time.perf_counter()
         self._last: dict[str, float] = {}
         self.actors = ActorLedger()
+        self.train_lag = PolicyLag(iteration_updates)
 
     def policy_module(self) -> tuple[nn.Module, PolicySpec]:
         return self.algorithm.policy, self.algorithm.spec
@@ -88,14 +90,17 @@ class OffPolicyLearner(LearnerCore):
         return (self.algorithm.updates_due(self.counters.accepted_samples) > 0
                 and len(self.replay) >= self.algorithm.config.batch_size)
 
-    def ingest(self, chunk: TrajectoryChunk) -> None:
+    def ingest(self, chunk: TrajectoryChunk | TrajectoryBulk) -> None:
         """Every chunk seen once enters the replay, whatever policy version acted it, unless it is over
         `max_policy_lag` (None, the default: no limit). Chunks in flight when pacing stops the actors
         are still taken: they were stepped, and the updates they call for run before `done`."""
         self.admit(chunk)
         self.actors.saw(chunk.actor_id, chunk.seq)
         lag = self.check_lag(chunk)
-        self.replay.add_chunk(chunk)
+        if isinstance(chunk, TrajectoryBulk):
+            self.replay.add_bulk(chunk)
+        else:
+            self.replay.add_chunk(chunk)
         self.accept(chunk, lag)
         self.actors.accept(chunk.actor_id, chunk.n_new)
 
@@ -110,7 +115,10 @@ class OffPolicyLearner(LearnerCore):
         p_partial = schedule.p_partial(self.counters.accepted_samples)
         due = min(self.algorithm.updates_due(self.counters.accepted_samples), UPDATES_PER_WORK)
         for _ in range(due):
-            self._last = self.algorithm.update(self.algorithm.sample(self.replay, self._rng, p_partial))
+            batch = self.algorithm.sample(self.replay, self._rng, p_partial)
+            self.train_lag.observe(self.replay.sampled_versions, self.counters.policy_version,
+                                   self.algorithm.num_updates)
+            self._last = self.algorithm.update(batch)
             if self.algorithm.num_updates % self.iteration_updates == 0:
                 return self._close_iteration(p_partial)
         if self.done and self.algorithm.num_updates > self.counters.iteration * self.iteration_updates:
@@ -120,7 +128,9 @@ class OffPolicyLearner(LearnerCore):
     def _close_iteration(self, p_partial: float) -> dict[str, float | None]:
         self.counters.iteration += 1
         self.counters.policy_version += 1
+        self.train_lag.publish(self.counters.policy_version, self.algorithm.num_updates)
         metrics: dict[str, float | None] = dict(self._last)
+        metrics.update(self.train_lag.metrics())
         metrics.update(self.common_metrics())
         now = time.perf_counter()
         metrics["updates"] = self.algorithm.num_updates
@@ -138,5 +148,6 @@ class OffPolicyLearner(LearnerCore):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.algorithm.load_state_dict(state["algorithm"])
         self.load_ledger_state(state)
+        self.train_lag.publish(self.counters.policy_version, self.algorithm.num_updates)
         self.actors.load_state_dict(state.get("actors"), {actor: seen.below for actor, seen in self._seen.items()})
 

@@ -7,6 +7,7 @@ from collections import Counter
 from typing import Any
 
 import msgspec
+import numpy as np
 from torch import nn
 
 from pogrl.core import Schedule
@@ -14,9 +15,11 @@ from pogrl.learner.actor_ledger import ActorLedger
 from pogrl.learner.base import OnPolicyAlgorithm, SequenceAlgorithm
 from pogrl.learner.core import Counters, LearnerCore
 from pogrl.learner.rollout import assemble
+from pogrl.learner.staleness import version_lag_metrics
 from pogrl.learner.views import View, relabel_flags
 from pogrl.policy.history import HistoryLayout
-from pogrl.proto import PolicySpec, SampleReport, TrajectoryChunk
+from pogrl.proto import PolicySpec, SampleReport, TrajectoryBulk, TrajectoryChunk
+from pogrl.proto.bulk import split
 
 __all__ = ["Counters", "OnPolicyLearner"]
 
@@ -59,7 +62,7 @@ class OnPolicyLearner(LearnerCore):
         self.algorithm = algorithm
         self.batch_target = step_rows * -(-algorithm.batch_steps // step_rows)
         self.view = view
-        self._batch: list[TrajectoryChunk] = []
+        self._batch: list[TrajectoryChunk | TrajectoryBulk] = []  # bulks are split into chunks at the update
         self._batch_samples = 0
         self.actors = ActorLedger()
 
@@ -97,9 +100,9 @@ class OnPolicyLearner(LearnerCore):
     def report(self) -> SampleReport:
         return msgspec.structs.replace(super().report(), sample_limit=self.pacing_limit, actors=self.actors.entries())
 
-    def ingest(self, chunk: TrajectoryChunk) -> None:
-        """Take a decoded chunk; raises ProtocolError (duplicate, policy_lag, not_accepting) when it is
-        not trained on.
+    def ingest(self, chunk: TrajectoryChunk | TrajectoryBulk) -> None:
+        """Take a decoded chunk or bulk (a bulk is taken or dropped whole); raises ProtocolError (duplicate,
+        policy_lag, not_accepting) when it is not trained on.
 
         A chunk that arrives once the budget is spent was stepped after the run's last sample: it is
         dropped before its episodes are counted, so how many of them reach the learner before the last
@@ -142,19 +145,22 @@ class OnPolicyLearner(LearnerCore):
         """
         started = time.perf_counter()
         algo = self.algorithm
-        flags = None if relabel_p is None else relabel_flags(self._batch, relabel_p, self._rng)
+        chunks = [c for m in self._batch for c in (split(m) if isinstance(m, TrajectoryBulk) else [m])]
+        flags = None if relabel_p is None else relabel_flags(chunks, relabel_p, self._rng)
         batch: Any
         if isinstance(algo, SequenceAlgorithm):
-            batch = algo.make_batch(self._batch, self.layout, self.view, flags)
+            batch = algo.make_batch(chunks, self.layout, self.view, flags)
         else:
-            batch = assemble(self._batch, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags,
+            batch = assemble(chunks, self.layout, self.view, algo.values, algo.gamma, algo.gae_lambda, flags,
                              algo.critic_view)
+        lags = np.repeat([self.counters.policy_version - c.policy_version for c in chunks], [c.n_new for c in chunks])
         diagnostics = algo.update(batch, self.generator)
         self._batch, self._batch_samples = [], 0
         self.counters.iteration += 1
         self.counters.policy_version += 1
         metrics: dict[str, float | None] = dict(diagnostics)
         metrics.update(self.common_metrics())
+        metrics.update(version_lag_metrics(lags))
         metrics["batch_samples"] = batch.size
         metrics["mix/partial_fraction"] = float(batch.partial.float().mean())
         metrics["time/update_s"] = time.perf_counter() - started

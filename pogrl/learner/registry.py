@@ -33,6 +33,7 @@ _BUILTIN: dict[str, str] = {  # name -> module holding BUILDER
     "copos": "pogrl.learner.copos.builder",
     "trpo": "pogrl.learner.trpo.builder",
     "sac": "pogrl.learner.sac.builder",
+    "distill": "pogrl.learner.distill.builder",
 }
 
 
@@ -52,6 +53,7 @@ class RunFacts:
     discrete: bool | None  # the task's actions are discrete (None: not known yet, before its env is built)
     obs: str  # full, partial or guided
     max_policy_lag: int | None  # as configured (None: unset)
+    learners: int = 1  # data-parallel learner ranks (pogrl.learner.group)
 
 
 @dataclass(frozen=True)
@@ -73,8 +75,17 @@ class AgentContext:
     steps: int  # the run's sample budget
 
 
+def single_learner(name: str, why: str) -> Constraint:
+    """The constraint of an algorithm that cannot run as a data-parallel learner group."""
+    return Constraint(lambda facts: facts.learners == 1, f"learners must be 1 for {name}: {why}")
+
+
 def _unchanged(section: Any, steps: int) -> Any:
     return section
+
+
+def _no_teacher(section: Any, layout: HistoryLayout) -> PolicySpec | None:
+    return None
 
 
 @dataclass(frozen=True)
@@ -98,6 +109,10 @@ class AlgorithmBuilder:
     constraints: tuple[Constraint, ...] = ()
     presets: Mapping[str, Preset] = field(default_factory=dict)  # preset name -> fragment
     resolve: Callable[[Any, int], Any] = _unchanged  # (section, steps) -> the section with run-dependent fields set
+    data_parallel: bool = False  # runs as a learner group (learners > 1): its agent calls a `grad_hook`
+    preload: tuple[str, ...] = ()  # modules `build` imports: a launcher's warm interpreter imports them ahead
+    # (section, layout) -> the spec of a teacher whose weights travel beside the policy's (`teacher.*` tensors)
+    teacher_spec: Callable[[Any, HistoryLayout], PolicySpec | None] = _no_teacher
 
     def batch_steps(self, section: Any) -> int | None:
         """Samples per on-policy batch (None off-policy): the per-version cap of an actor."""

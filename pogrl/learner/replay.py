@@ -3,11 +3,12 @@
 Design. The buffer is a preallocated numpy ring of *rows*, not of histories. A row is one step of
 one episode: `[full view | partial view | previous action]` in one float32 array (the previous
 action encoded as in the history, zeros on an episode's first step), plus the view the actor acted
-on (flag), the reward and termination of the step taken there, its step index in the episode, and
-the ring position where its chunk's segment starts. `add_chunk` writes a chunk as one contiguous
-segment: the context rows its new rows' histories read (`min(length - 1, first_step)` of the
-chunk's leading rows; the chunk must carry `min(length, first_step)` so that the oldest kept row
-has its previous action), the new rows, and the bootstrap row (the observation after the last
+on (flag), the reward and termination of the step taken there, its step index in the episode, the
+policy version that acted it (the learner's staleness metrics read it), and the ring position
+where its chunk's segment starts. `add_chunk` writes a chunk as one contiguous segment: the
+context rows its new rows' histories read (`min(length - 1, first_step)` of the chunk's leading
+rows; the chunk must carry `min(length, first_step)` so that the oldest kept row has its previous
+action), the new rows, and the bootstrap row (the observation after the last
 step). A transition is a new row t: its history is rows t, t-1, ..., t-L+1 of its segment, its next
 history rows t+1, ..., t-L+2 (t+1 is the bootstrap row after the last step), and its action is row
 t+1's previous action. Frames before the episode's start are zeros, exactly as `HistoryLayout.build`
@@ -18,8 +19,8 @@ for an asymmetric critic) at no extra storage.
 
 Why rows and not histories: four stored histories per step (full and partial, at t and t+1) cost
 `4 * input_dim` floats, 960 bytes per step for Hopper with 4 frames (input_dim 60), 480 MB at the
-paper's 500k; a row slot costs `4 * (2 * obs_dim + action_dim + 2) + 11` bytes (Hopper: 119 bytes,
-59.5 MB at 500k slots) and does not grow with the history length. The prices: (a) each segment's
+paper's 500k; a row slot costs `4 * (2 * obs_dim + action_dim + 3) + 11` bytes (Hopper: 123 bytes,
+61.5 MB at 500k slots) and does not grow with the history length. The prices: (a) each segment's
 context and bootstrap rows, `(min(length - 1, first_step) + 1) / n_new` extra slots per step (about
 6% with the actor's default 64-row chunks and 4 frames; much more for tiny chunks, e.g. when new
 weights reach the actor every few steps), so `capacity` counts row slots and `len()` the
@@ -54,7 +55,8 @@ import torch
 
 from pogrl.learner.replay_modes import REPLAY_MODES, ReplayMode
 from pogrl.policy.history import HistoryLayout
-from pogrl.proto import TrajectoryChunk
+from pogrl.proto import TrajectoryBulk, TrajectoryChunk
+from pogrl.proto.bulk import split
 
 
 class ReplayBatch(NamedTuple):
@@ -71,7 +73,7 @@ class ReplayBatch(NamedTuple):
         return len(self.rewards)
 
 
-_ARRAYS = ("rows", "acted", "rewards", "terminated", "is_step", "step", "segment")
+_ARRAYS = ("rows", "acted", "rewards", "terminated", "is_step", "step", "segment", "version")
 
 
 class ReplayBuffer:
@@ -92,6 +94,8 @@ class ReplayBuffer:
         self.is_step = np.zeros(capacity, bool)  # a new row of its chunk: a transition (not context, not bootstrap)
         self.step = np.zeros(capacity, np.int32)  # step index within the episode
         self.segment = np.full(capacity, -1, np.int64)  # absolute write position of the row's segment start
+        self.version = np.zeros(capacity, np.int32)  # policy version that acted the row's chunk
+        self.sampled_versions = np.zeros(0, np.int32)  # policy versions of the last `sample`'s transitions
         self.written = 0  # row slots written, over the buffer's life (absolute position of the next row)
         self.added = 0  # transitions added, over the buffer's life
         self._segments: deque[tuple[int, int]] = deque()  # (segment start, transitions) of live segments
@@ -140,10 +144,53 @@ class ReplayBuffer:
         self.is_step[body[keep:]] = True
         self.step[slots] = chunk.first_step - keep + np.arange(m)
         self.segment[slots] = self.written
+        self.version[slots] = chunk.policy_version
         self._segments.append((self.written, chunk.n_new))
         self._live += chunk.n_new
         self.written += m
         self.added += chunk.n_new
+        self._expire()
+
+    def add_bulk(self, bulk: TrajectoryBulk) -> None:
+        """`add_chunk` of every segment of a bulk, in order, in one pass per array (a bulk longer than the
+        buffer, whose later segments overwrite its earlier ones, goes segment by segment)."""
+        length, d = self.layout.length, self.layout.obs_dim
+        offsets, context, first_step = bulk.offsets.to_numpy(), bulk.n_context.to_numpy(), bulk.first_step.to_numpy()
+        if (context < np.minimum(length, first_step)).any():
+            raise ValueError(f"a segment has fewer context rows than histories of {length} frames need")
+        rows = np.diff(offsets)
+        keep = np.minimum(length - 1, first_step)  # context rows kept
+        first = context - keep  # first segment row kept
+        m = rows + 1 - first  # slots of each segment: kept context, new rows, bootstrap row
+        if m.sum() > self.capacity:
+            for chunk in split(bulk):
+                self.add_chunk(chunk)
+            return
+        starts = self.written + np.cumsum(m) - m  # absolute position of each segment's first slot
+        i = np.arange(int(m.sum())) - np.repeat(starts - self.written, m)  # slot index within its segment
+        seg = np.repeat(np.arange(len(m)), m)
+        slots = (np.repeat(starts, m) + i) % self.capacity
+        row = offsets[seg] + first[seg] + i  # the segment row of each slot (rows[seg] itself: the bootstrap)
+        bootstrap = i == m[seg] - 1
+        obs_row = row + seg  # each segment's observation rows include the bootstraps before it
+        actions = self.layout.encode_actions(bulk.actions.to_numpy())
+        self.rows[slots, :d] = bulk.full_obs.to_numpy()[obs_row]
+        self.rows[slots, d : 2 * d] = bulk.partial_obs.to_numpy()[obs_row]
+        has_prev = (first[seg] + i) > 0  # the previous action exists within the segment (else: step 0, zeros)
+        self.rows[slots, 2 * d :] = np.where(has_prev[:, None], actions[np.maximum(row - 1, 0)], 0.0)
+        self.acted[slots] = bulk.acted_partial.to_numpy()[obs_row]
+        body = np.minimum(row, bulk.n_rows - 1)  # bootstrap slots read a valid row, then are zeroed
+        self.rewards[slots] = np.where(bootstrap, 0.0, bulk.rewards.to_numpy()[body])
+        self.terminated[slots] = ~bootstrap & bulk.terminated.to_numpy()[body]
+        self.is_step[slots] = (i >= keep[seg]) & ~bootstrap
+        self.step[slots] = first_step[seg] - keep[seg] + i
+        self.segment[slots] = np.repeat(starts, m)
+        self.version[slots] = bulk.policy_version
+        new = rows - context
+        self._segments.extend(zip(starts.tolist(), new.tolist(), strict=True))
+        self._live += int(new.sum())
+        self.written += int(m.sum())
+        self.added += int(new.sum())
         self._expire()
 
     def _expire(self) -> None:
@@ -171,6 +218,7 @@ class ReplayBuffer:
         if self._live == 0:
             raise ValueError("the replay buffer holds no transitions")
         slots = self._draw(batch_size, rng)
+        self.sampled_versions = self.version[slots]
         pos = (slots[:, None] - self._offsets) % self.capacity  # [b, L+1]: rows t+1, t, t-1, ..., t-L+1
         exists = (self.step[slots][:, None] >= self._offsets)[..., None]  # frames before the episode start: zeros
         rows = self.rows[pos]  # [b, L+1, 2d+a]
@@ -263,7 +311,7 @@ class ReplayBuffer:
         high = min(self.written, self.capacity)
         for name in _ARRAYS:
             array = getattr(self, name)
-            saved = state[name]
+            saved = state.get(name, 0)  # a replay saved before versions were kept: version 0
             array[:high] = saved.numpy() if isinstance(saved, torch.Tensor) else saved
             array[high:] = -1 if name == "segment" else 0
         oldest = self.written - self.capacity

@@ -8,6 +8,7 @@ from pogrl.proto.messages import (
     MAX_ACTORS,
     ActorAccepted,
     ActorCredit,
+    ChunkMessage,
     Command,
     LearnerMetrics,
     Message,
@@ -17,6 +18,7 @@ from pogrl.proto.messages import (
     SampleReport,
     ScheduleSpec,
     Stats,
+    TrajectoryBulk,
     TrajectoryChunk,
 )
 from pogrl.proto.version import PROTOCOL_MAJOR, PROTOCOL_MINOR
@@ -27,6 +29,7 @@ __all__ = [
     "PROTOCOL_MINOR",
     "ActorAccepted",
     "ActorCredit",
+    "ChunkMessage",
     "Command",
     "Decoder",
     "Keys",
@@ -41,6 +44,7 @@ __all__ = [
     "SampleReport",
     "ScheduleSpec",
     "Stats",
+    "TrajectoryBulk",
     "TrajectoryChunk",
     "encode",
 ]

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 import msgspec
 
 from pogrl.proto.errors import ProtocolError
-from pogrl.proto.messages import Message
+from pogrl.proto.messages import ChunkMessage, Message
 from pogrl.proto.version import PROTOCOL_MAJOR
 
 M = TypeVar("M", bound=Message)
@@ -61,4 +61,9 @@ class Decoder(Generic[M]):
             return
         if version != PROTOCOL_MAJOR:
             raise ProtocolError("version", f"protocol major {version}, this side speaks {PROTOCOL_MAJOR}")
+def chunk_decoder(max_bytes: int = DEFAULT_MAX_BYTES) -> Decoder[Any]:
+    """The chunk channel's decoder: TrajectoryChunk, and (minor 8) TrajectoryBulk, told apart by the tag."""
+    return Decoder(ChunkMessage, max_bytes)  # type: ignore[arg-type]  # a union of message types
+
+
 CONTROL_MAX_BYTES = 1024 * 1024  # mixing, report, command, stats and metrics messages: a 4096-actor map fits

@@ -11,6 +11,7 @@ import math
 from typing import Annotated, Literal
 
 import msgspec
+import numpy as np
 
 from pogrl.proto.arrays import NDArray
 from pogrl.proto.errors import ProtocolError
@@ -111,6 +112,116 @@ class TrajectoryChunk(_Message, frozen=True, omit_defaults=True):
     @property
     def n_new(self) -> int:
         return self.n_rows - self.n_context
+
+
+MAX_SEGMENTS = 1 << 16  # chunks one TrajectoryBulk carries at most
+_SEGMENT_FIELDS = ("env_index", "episode_id", "first_step", "n_context")
+
+
+class TrajectoryBulk(_Message, frozen=True, omit_defaults=True):
+    """Actor to learner (minor 8): k chunks of one actor and one policy version in one message, their
+    arrays concatenated.
+
+    Segment j is what a TrajectoryChunk would carry: its rows (context rows first) are rows
+    offsets[j]..offsets[j+1]-1 of the per-row arrays, and its observation rows, each segment with its
+    bootstrap row, are rows offsets[j]+j..offsets[j+1]+j of the observation arrays. The learner counts the
+    bulk once, by (actor_id, seq), as it counts a chunk. Every rule of a chunk holds per segment, checked in
+    one pass over the arrays.
+    """
+
+    actor_id: Identifier  # the publishing actor process (also the last key segment)
+    seq: NonNegInt  # per-actor sequence number, shared with the actor's chunks, strictly increasing
+    policy_version: NonNegInt  # version of the weights that chose every new action of every segment
+    env_index: NDArray  # int64 [k]: each segment's environment
+    episode_id: NDArray  # int64 [k]: each segment's episode
+    first_step: NDArray  # int64 [k]: step index within the episode of each segment's first new row
+    n_context: NDArray  # int64 [k]: each segment's leading context rows
+    offsets: NDArray  # int64 [k + 1]: 0, then the cumulative row count of the segments
+    full_obs: NDArray  # float32 [n_rows + k, obs_dim]
+    partial_obs: NDArray  # float32 [n_rows + k, obs_dim]
+    acted_partial: NDArray  # bool [n_rows + k]
+    actions: NDArray  # int64 [n_rows] (discrete) or float32 [n_rows, action_dim]
+    log_probs: NDArray  # float32 [n_rows]
+    rewards: NDArray  # float32 [n_rows]
+    terminated: NDArray  # bool [n_rows]
+    truncated: NDArray  # bool [n_rows]
+    policy_state: NDArray | None = None  # recurrent: float32 [k, 4, lstm_hidden], each segment's state
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        k = self._check_segments()
+        rows = self.n_rows
+        counts = np.diff(self.offsets.to_numpy())
+        context = self.n_context.to_numpy()
+        if (counts < 1).any() or (context >= counts).any() or (context > self.first_step.to_numpy()).any():
+            raise ProtocolError("shape", "a segment without new rows, or with more context rows than its step")
+        _check_rows(self, rows, rows + k)
+        state = self.policy_state
+        if state is not None and (state.dtype != "float32" or len(state.shape) != 3 or state.shape[:2] != [k, 4]):
+            raise ProtocolError("shape", f"policy_state must be float32 [{k}, 4, hidden], got "
+                                         f"{state.dtype}{state.shape}")
+        ends = self.terminated.to_numpy() | self.truncated.to_numpy()
+        last = self.offsets.to_numpy()[1:] - 1
+        if int(ends.sum()) != int(ends[last].sum()):
+            raise ProtocolError("shape", "an episode end before a segment's last row")
+
+    def _check_segments(self) -> int:
+        """The segment count; raises unless the per-segment arrays are int64 [k], k in 1..MAX_SEGMENTS,
+        non-negative, and the offsets run from 0 to the row count."""
+        k = self.env_index.shape[0] if len(self.env_index.shape) == 1 else -1
+        if not 1 <= k <= MAX_SEGMENTS:
+            raise ProtocolError("shape", f"{k} segments, a bulk carries 1 to {MAX_SEGMENTS}")
+        for name in _SEGMENT_FIELDS:
+            array = getattr(self, name)
+            if array.dtype != "int64" or array.shape != [k]:
+                raise ProtocolError("shape", f"{name} must be int64 [{k}], got {array.dtype}{array.shape}")
+            if (array.to_numpy() < 0).any():
+                raise ProtocolError("shape", f"{name} holds a negative value")
+        offsets = self.offsets
+        if offsets.dtype != "int64" or offsets.shape != [k + 1]:
+            raise ProtocolError("shape", f"offsets must be int64 [{k + 1}], got {offsets.dtype}{offsets.shape}")
+        ends = offsets.to_numpy()
+        rows = self.rewards.shape[0] if self.rewards.shape else -1
+        if ends[0] != 0 or ends[-1] != rows:
+            raise ProtocolError("shape", f"offsets run {ends[0]}..{ends[-1]}, the rows 0..{rows}")
+        return k
+
+    @property
+    def n_rows(self) -> int:
+        return self.rewards.shape[0]
+
+    @property
+    def segments(self) -> int:
+        return self.env_index.shape[0]
+
+    @property
+    def n_new(self) -> int:
+        return self.n_rows - int(self.n_context.to_numpy().sum())
+
+
+def _check_rows(message: TrajectoryChunk | TrajectoryBulk, rows: int, obs_rows: int) -> None:
+    """The per-row arrays have `rows` rows of their dtypes, the observation arrays `obs_rows`."""
+    for name in ("log_probs", "rewards", "terminated", "truncated", "actions"):
+        array = getattr(message, name)
+        if not array.shape or array.shape[0] != rows:
+            raise ProtocolError("shape", f"{name} has {array.shape}, expected {rows} rows")
+    kinds = (("log_probs", "float32"), ("rewards", "float32"), ("terminated", "bool"), ("truncated", "bool"))
+    for name, dtype in kinds:
+        array = getattr(message, name)
+        if len(array.shape) != 1 or array.dtype != dtype:
+            raise ProtocolError("shape", f"{name} must be {dtype} [rows], got {array.dtype}{array.shape}")
+    actions = message.actions
+    if not (actions.dtype == "int64" and len(actions.shape) == 1) and not (
+        actions.dtype == "float32" and len(actions.shape) == 2
+    ):
+        raise ProtocolError("shape", f"actions must be int64 [rows] or float32 [rows, dim], got {actions.dtype}")
+    obs_shape = message.full_obs.shape
+    if len(obs_shape) != 2 or obs_shape[0] != obs_rows or message.full_obs.dtype != "float32":
+        raise ProtocolError("shape", f"full_obs must be float32 [{obs_rows}, dim], got {obs_shape}")
+    if message.partial_obs.shape != obs_shape or message.partial_obs.dtype != "float32":
+        raise ProtocolError("shape", f"partial_obs {message.partial_obs.shape} differs from full_obs {obs_shape}")
+    if message.acted_partial.shape != [obs_rows] or message.acted_partial.dtype != "bool":
+        raise ProtocolError("shape", f"acted_partial must be bool [{obs_rows}]")
 
 
 Phase = Literal["waiting", "training", "done"]
@@ -221,6 +332,8 @@ class PolicyWeights(_Message, frozen=True, omit_defaults=True):
     tensors: dict[str, NDArray]  # torch state_dict of the policy network, by parameter name
     epoch: NonNegInt = 0  # the learner's incarnation: 0 for a fresh run, one more at each resume from a
     # checkpoint (whose version may be older than the one actors hold)
+    minor: NonNegInt = 0  # the protocol minor the publishing learner speaks (0: older than 8); from 8 on it
+    # takes TrajectoryBulk on the chunk channel
 
 
 class ActorAccepted(msgspec.Struct, frozen=True):
@@ -319,4 +432,6 @@ class LearnerMetrics(_Message, frozen=True):
             _check_finite(f"record.{name}", value)
 
 
-Message = TrajectoryChunk | MixingState | PolicyWeights | SampleReport | Command | Stats | LearnerMetrics
+ChunkMessage = TrajectoryChunk | TrajectoryBulk  # what the chunk channel carries (a bulk: minor 8 on)
+Message = (TrajectoryChunk | TrajectoryBulk | MixingState | PolicyWeights | SampleReport | Command | Stats
+           | LearnerMetrics)

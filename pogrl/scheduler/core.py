@@ -6,7 +6,8 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any
 
-from pogrl.proto import PROTOCOL_MAJOR, MixingState, ProtocolError, SampleReport, ScheduleSpec
+from pogrl.proto import PROTOCOL_MAJOR, ActorCredit, MixingState, ProtocolError, SampleReport, ScheduleSpec
+from pogrl.proto.assignment import actor_rank, learner_id, learner_rank
 from pogrl.proto.messages import Phase
 from pogrl.scheduler.credits import CreditBook
 from pogrl.scheduler.schedules import Schedule, schedule_from_dict, schedule_spec, schedule_to_dict
@@ -35,6 +36,9 @@ class LearnerLine:
     samples: int = 0
     iteration: int = 0
     restored: bool = False  # from a state file: its next report is taken even if it is behind
+    accepting: bool = False  # its latest report's (a learner group: actors step while any rank accepts)
+    done: bool = False
+    version: int = 0  # its policy version
 
 
 class SchedulerCore:
@@ -47,17 +51,25 @@ class SchedulerCore:
     first learner id to report (a run's one learner). Its batch start is counted globally: its own
     start plus the other learners' counts when its iteration began.
 
+    A learner group (`learners` N > 1, pogrl.learner.group): rank r reports as `learner_id(r)`, rank 0
+    leads, and each rank has its own credit book over the actors assigned to it (`actor_rank`) and its
+    share of the budget; the broadcast says accepting while any rank accepts (a rank whose batch share is
+    full waits for the others in its gradient all-reduce) and done once every rank is.
+
     The scheduler alone holds the mixing schedule: `set_schedule` takes a new one from the learner's
     next iteration on, and every MixingState carries the newest one it holds (`ScheduleSpec`, with the
     learner iteration it applies from), which learners adopt.
     """
 
     def __init__(self, run_id: str, target_samples: int, schedule: Schedule, credit_quantum: int = 1,
-                 per_iteration: bool = False, weights_learner: str | None = None, credit_slices: int = 1) -> None:
+                 per_iteration: bool = False, weights_learner: str | None = None, credit_slices: int = 1,
+                 learners: int = 1) -> None:
         """`per_iteration` (on-policy runs): p_partial is the schedule's value at the sample count where the
         current iteration's batch began, one value per batch as in the paper's Algorithm 1; otherwise it
-        follows the global count sample by sample (off-policy). `credit_slices`: see CreditBook. ValueError
-        for a schedule the protocol cannot carry."""
+        follows the global count sample by sample (off-policy). `credit_slices`: see CreditBook. `learners`:
+        the size of a learner group (its rank 0 leads). ValueError for a schedule the protocol cannot carry."""
+        if learners < 1 or target_samples % learners:
+            raise ValueError(f"learners must be >= 1 and divide the budget {target_samples}, got {learners}")
         self.run_id = run_id
         self.per_iteration = per_iteration
         self.target_samples = target_samples
@@ -65,10 +77,13 @@ class SchedulerCore:
         self._spec = schedule_spec(schedule, 0)  # what a broadcast carries while nothing is pending
         self.state = SchedulerState()
         # idle until a report has a sample_limit
-        self.credits = CreditBook(credit_quantum, target_samples, slices=credit_slices)
+        self.learners = learners
+        self.books = [CreditBook(credit_quantum, target_samples // learners, slices=credit_slices)
+                      for _ in range(learners)]  # by rank: the credit of the actors each rank takes
+        self.credits = self.books[0]
         self._seq = 0
         self._pending: tuple[int, Schedule, ScheduleSpec] | None = None  # (iteration it was asked at, ...)
-        self._lead = weights_learner
+        self._lead = learner_id(0) if learners > 1 else weights_learner
         self._learners: dict[str, LearnerLine] = {}
         self._others_at_start = 0  # the other learners' counts when the lead's current iteration began
 
@@ -84,7 +99,7 @@ class SchedulerCore:
 
     def on_report(self, report: SampleReport, now: float | None = None) -> bool:
         """Take a learner report; True when the broadcast state changed. ProtocolError 'counter' for a
-        report of a learner id beyond the MAX_LEARNERS already counted.
+        report of a learner id beyond the MAX_LEARNERS already counted, or in a group not of one of its ranks.
 
         Each learner's count only moves forward: a late or reordered report never lowers it. The
         exceptions are its first report after `load_state_dict` and its first of a newer epoch: the
@@ -99,18 +114,25 @@ class SchedulerCore:
         newer, line.epoch = report.epoch > line.epoch, report.epoch
         lead = self._is_lead(report.learner_id)
         credits = False
-        if lead:
-            now = time.monotonic() if now is None else now
-            credits = self.credits.on_report(report.accepted_samples, report.sample_limit, report.actors, now)
-            credits |= self.credits.allocate(now)
+        book = self._book_of(report.learner_id, lead)
+        now = time.monotonic() if now is None else now
+        if book is not None:
+            credits = book.on_report(report.accepted_samples, report.sample_limit, report.actors, now)
+            credits |= self.learners == 1 and book.allocate(now)
         behind = (report.accepted_samples, report.iteration) < (line.samples, line.iteration)
         if behind and not (line.restored or newer):
             return credits
         line.samples, line.iteration, line.restored = report.accepted_samples, report.iteration, False
+        line.accepting, line.done, line.version = (report.accepting and not report.done, report.done,
+                                                   report.policy_version)
         total = sum(learner.samples for learner in self._learners.values())
         new = self._lead_state(report, total) if lead else replace(self.state, global_samples=total)
+        if self.learners > 1:
+            new = replace(new, **self._group_flags())
         changed = new != self.state
         self.state = new
+        if self.learners > 1:
+            credits |= self._allocate(now)
         if self._pending is not None and new.iteration > self._pending[0]:
             _, self.schedule, self._spec = self._pending
             self._pending = None
@@ -118,12 +140,42 @@ class SchedulerCore:
         return changed or credits
 
     def _line(self, learner_id: str) -> LearnerLine:
+        rank = learner_rank(learner_id)
+        if self.learners > 1 and (rank is None or rank >= self.learners):
+            raise ProtocolError("counter", f"a report of learner {learner_id!r}: not a rank of this group of "
+                                           f"{self.learners} learners")
         if learner_id not in self._learners:
             if len(self._learners) >= MAX_LEARNERS:
                 raise ProtocolError("counter", f"a report of learner {learner_id!r}: {MAX_LEARNERS} learners "
                                                "are counted already")
             self._learners[learner_id] = LearnerLine()
         return self._learners[learner_id]
+
+    def _book_of(self, learner: str, lead: bool) -> CreditBook | None:
+        """The credit book a learner's report moves: the lead's alone, or in a group each rank's own."""
+        if self.learners == 1:
+            return self.credits if lead else None
+        rank = learner_rank(learner)
+        return self.books[rank] if rank is not None and rank < self.learners else None
+
+    def _allocate(self, now: float) -> bool:
+        """Top up the actors' credit. In a group, only from the books of ranks at the broadcast's policy version:
+        a rank that finished its update before rank 0 published the weights would otherwise have its actors
+        step the old version, samples it must drop."""
+        if self.learners == 1:
+            return self.credits.allocate(now)
+        changed = False
+        for rank, book in enumerate(self.books):
+            line = self._learners.get(learner_id(rank))
+            if line is not None and line.version == self.state.policy_version:
+                changed |= book.allocate(now)
+        return changed
+
+    def _group_flags(self) -> dict[str, bool]:
+        ranks = [self._learners.get(learner_id(r)) for r in range(self.learners)]
+        lead = ranks[0]
+        return {"accepting": any(line is not None and line.accepting for line in ranks),
+                "done": lead is not None and lead.done and all(line is not None and line.done for line in ranks)}
 
     def _is_lead(self, learner_id: str) -> bool:
         if self._lead is None:
@@ -158,14 +210,20 @@ class SchedulerCore:
     def set_actor_alive(self, actor_id: str, alive: bool, now: float | None = None) -> bool:
         """Membership (an actor's liveliness token came or went); True when the broadcast changed."""
         now = time.monotonic() if now is None else now
-        was = actor_id in self.credits.accounts and self.credits.accounts[actor_id].live
-        self.credits.set_live(actor_id, alive, now)
-        changed = self.credits.allocate(now)
-        return changed or (self.credits.active and was != alive)
+        book = self.books[actor_rank(actor_id, self.learners)]
+        was = actor_id in book.accounts and book.accounts[actor_id].live
+        book.set_live(actor_id, alive, now)
+        changed = self._allocate(now)
+        return changed or (book.active and was != alive)
 
     def tick(self, now: float | None = None) -> bool:
         """Timers: reclaim the credit of actors gone long enough, split around stalled ones."""
-        return self.credits.allocate(time.monotonic() if now is None else now)
+        return self._allocate(time.monotonic() if now is None else now)
+
+    def credit_entries(self) -> dict[str, ActorCredit] | None:
+        """What MixingState.credits carries: every active book's lines (the books hold disjoint actors)."""
+        active = [book for book in self.books if book.active]
+        return {a: c for book in active for a, c in book.entries().items()} if active else None
 
     def set_paused(self, paused: bool) -> bool:
         changed = paused != self.state.paused
@@ -191,7 +249,7 @@ class SchedulerCore:
             phase=phase,
             paused=self.state.paused,
             accepting=self.state.accepting,
-            credits=self.credits.entries() if self.credits.active else None,
+            credits=self.credit_entries(),
             schedule=self.schedule_spec(),
         )
 
@@ -215,6 +273,7 @@ class SchedulerCore:
             "schedule_from": self._spec.from_iteration,
             "pending": None if self._pending is None else [self._pending[0], schedule_to_dict(self._pending[1])],
             "credits": self.credits.state_dict(),
+            "group_credits": [book.state_dict() for book in self.books[1:]],
             "lead": self._lead,
             "learners": {learner_id: line.samples for learner_id, line in self._learners.items()},
         }
@@ -240,6 +299,11 @@ class SchedulerCore:
                                                                          data["global_samples"])))
         if "credits" in data:  # absent in files written before credit pacing
             self.credits.load_state_dict(data["credits"], time.monotonic())
+        group = list(data.get("group_credits", []))
+        if len(group) != self.learners - 1:
+            raise ValueError(f"scheduler state of a group of {len(group) + 1} learners; this run has {self.learners}")
+        for book, saved in zip(self.books[1:], group, strict=True):
+            book.load_state_dict(saved, time.monotonic())
         lead = data.get("lead", self._lead)
         if lead is not None and not isinstance(lead, str):
             raise ValueError(f"lead {lead!r} is not a learner id")

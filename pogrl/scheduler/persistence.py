@@ -51,8 +51,10 @@ def check_state(path: Path, run_id: str) -> None:
     state = load_state(path)
     if state is None:
         return
+    group = state.get("group_credits", [])
+    learners = 1 + len(group) if isinstance(group, list) else 1  # the group it was written by
     try:
-        SchedulerCore(run_id, 1, ConstantSchedule(0.0)).load_state_dict(state)
+        SchedulerCore(run_id, learners, ConstantSchedule(0.0), learners=learners).load_state_dict(state)
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as error:
         raise SchedulerStateError(path, _cause(error)) from error
 

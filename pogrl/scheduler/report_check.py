@@ -14,6 +14,11 @@ class ReportBounds:
 
     target_samples: int
     slack: int
+    learners: int = 1  # a learner group: each rank reports its own count, of its share of the budget
+
+    @property
+    def rank_target(self) -> int:
+        return self.target_samples // self.learners
 
     @property
     def most_samples(self) -> int:
@@ -24,10 +29,10 @@ class ReportBounds:
         if report.accepted_samples > self.most_samples:
             raise ProtocolError("counter", f"{report.accepted_samples} accepted samples, the run can reach at most "
                                            f"{self.most_samples}")
-        if report.sample_limit is not None and report.sample_limit > self.target_samples:
-            raise ProtocolError("counter", f"sample_limit {report.sample_limit} above the budget {self.target_samples}")
-        if report.done and report.accepted_samples < self.target_samples:
-            raise ProtocolError("counter", f"done at {report.accepted_samples} of {self.target_samples} samples")
+        if report.sample_limit is not None and report.sample_limit > self.rank_target:
+            raise ProtocolError("counter", f"sample_limit {report.sample_limit} above the budget {self.rank_target}")
+        if report.done and report.accepted_samples < self.rank_target:
+            raise ProtocolError("counter", f"done at {report.accepted_samples} of {self.rank_target} samples")
 
     def check_mixing(self, state: MixingState) -> None:
         """Raise ProtocolError 'counter' for a mixing state of another budget, or past what the learner can reach."""
@@ -36,7 +41,8 @@ class ReportBounds:
                                            f"this run's budget is {self.target_samples}")
 
 
-def report_bounds(target_samples: int, chunk_rows: int, actors: int, envs_per_actor: int) -> ReportBounds:
+def report_bounds(target_samples: int, chunk_rows: int, actors: int, envs_per_actor: int,
+                  learners: int = 1) -> ReportBounds:
     """The bounds of a run with this budget and these actors, with one more actor's worth of slack for one
-    that attaches from outside (a robot)."""
-    return ReportBounds(target_samples, chunk_rows * envs_per_actor * (actors + 1))
+    that attaches from outside (a robot); `learners`: the size of its learner group."""
+    return ReportBounds(target_samples, chunk_rows * envs_per_actor * (actors + 1), learners)

@@ -167,16 +167,20 @@ class _RecordingGroup:
     """Stands in for ProcessGroup inside train_processes: records what it would start."""
 
     started: ClassVar[list[tuple[str, list[str]]]] = []
+    forked: ClassVar[list[str]] = []  # the names started from the warm interpreter
 
     child_env: ClassVar[Any] = None
 
-    def __init__(self, log_dir: Path, child_env: Any = None) -> None:
+    def __init__(self, log_dir: Path, child_env: Any = None, warm: Any = None) -> None:
         self.log_dir = log_dir
         type(self).started = []
+        type(self).forked = []
         type(self).child_env = child_env
 
-    def start(self, name: str, args: list[str]) -> None:
+    def start(self, name: str, args: list[str], warm: bool = False) -> None:
         self.started.append((name, args))
+        if warm:
+            self.forked.append(name)
 
     def exited(self) -> list[Any]:
         return []
@@ -186,7 +190,7 @@ class _RecordingGroup:
 
 
 class _DoneWatch:
-    def __init__(self, bus: Any, keys: Any, bounds: Any = None) -> None:
+    def __init__(self, bus: Any, keys: Any, bounds: Any = None, learners: int = 1) -> None:
         self.mixing = self.report = None
         self.done = True
 
@@ -210,7 +214,10 @@ def test_pogrl_train_starts_the_same_services_as_the_topology(tmp_path: Path,
     endpoint = started[0][1][2]
     placement = Placement(config=str(tmp_path / "config.yaml"), connect=endpoint, listen=endpoint,
                           run_dir=str(tmp_path), api_port=8123, router_config=True, scheduler_state=True)
-    assert [(s.name, list(s.args)) for s in services(placement, actors=3)] == started
+    # the same command lines; the router first and the API, which nothing waits on, last
+    assert sorted((s.name, list(s.args)) for s in services(placement, actors=3)) == sorted(started)
+    assert [name for name, _ in started] == ["router", "scheduler", "learner", "actor-0", "actor-1", "actor-2", "api"]
+    assert _RecordingGroup.forked == ["learner", "actor-0", "actor-1", "actor-2"]  # the roles that import torch
     # each child its own bus user (the router dials nobody), the launcher's own session the control user
     env = _RecordingGroup.child_env
     assert {name: env(name).get("POGRL_BUS_USER") for name, _ in started} == {

@@ -13,16 +13,7 @@ import yaml
 
 from pogrl.experiments import expand, parse_grid, run_grid
 from tests.experiments.test_runner import TINY
-from tests.integration.processes import alive, children_of, wait_for
-
-
-def descendants(pid: int) -> list[int]:
-    found, frontier = [], [pid]
-    while frontier:
-        kids = [k for p in frontier for k in children_of(p)]
-        found += kids
-        frontier = kids
-    return found
+from tests.integration.processes import alive, children_of, descendants_of, role_processes, wait_for
 
 
 @pytest.mark.slow  # two real runs: ~25 s on an idle 2-core machine, over a minute under load
@@ -52,8 +43,9 @@ def test_ctrl_c_stops_every_child_and_their_services(tmp_path: Path, signum: sig
     try:
         # each `pogrl train` child has its router, scheduler, learner and one actor
         wait_for(lambda: len(children_of(runner.pid)) == 2
-                 and all(len(children_of(c)) == 4 for c in children_of(runner.pid)), 90, "two runs' services", runner)
-        every = descendants(runner.pid)
+                 and all(len(role_processes(c)) == 4 for c in children_of(runner.pid)), 90, "two runs' services",
+                 runner)
+        every = descendants_of(runner.pid)
         print(f"live descendants before {signum.name}:", every)
         runner.send_signal(signum)
         assert runner.wait(timeout=60) == 130

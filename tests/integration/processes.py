@@ -55,6 +55,30 @@ def children_of(pid: int) -> list[int]:
     return [child for child in _pids() if (s := _status(child)).get("PPid") == str(pid) and _running(s)]
 
 
+def descendants_of(pid: int) -> list[int]:
+    """PIDs of the live processes below `pid` (children, theirs, and so on)."""
+    parents = {child: s.get("PPid") for child in _pids() if _running(s := _status(child))}
+    found, frontier = [], [str(pid)]
+    while frontier:
+        below = [child for child, parent in parents.items() if parent in frontier]
+        found += below
+        frontier = [str(child) for child in below]
+    return found
+
+
+def role_processes(pid: int) -> list[int]:
+    """The roles a launcher `pid` runs (`python -m pogrl.cli.main ROLE` in their command lines): spawned by it, or
+    forked from its warm interpreter, which shows them under the same command line."""
+    return [child for child in descendants_of(pid) if "-m pogrl.cli.main " in cmdline(child)]
+
+
+def cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
 def alive(pids: list[int]) -> list[int]:
     """The PIDs of `pids` that still run (zombies count as gone)."""
     return [pid for pid in pids if _running(_status(pid))]

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import yaml
 
-from tests.integration.processes import alive, children_of, interrupt, train_command, wait_for
+from tests.integration.processes import alive, descendants_of, interrupt, train_command, wait_for
 
 
 def cmdline(pid: int) -> str:
@@ -20,7 +20,7 @@ def cmdline(pid: int) -> str:
 
 def actor_pids(launcher: subprocess.Popen[bytes]) -> dict[str, int]:
     found = {}
-    for pid in children_of(launcher.pid):
+    for pid in descendants_of(launcher.pid):
         words = cmdline(pid).split()
         if "actor" in words:
             found[words[words.index("--index") + 1]] = pid
@@ -40,7 +40,7 @@ def test_sigkill_an_actor_mid_run_it_is_replaced_and_counts_stay_exact(tmp_path:
     try:
         wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 2, 120, "two iterations", launcher)
         victim = actor_pids(launcher)["1"]
-        launcher_children = children_of(launcher.pid)
+        launcher_children = descendants_of(launcher.pid)
         subprocess.run(["kill", "-KILL", str(victim)], check=True)
         print(f"injected: SIGKILL to actor-1 (pid {victim})")
         wait_for(lambda: actor_pids(launcher).get("1") not in (None, victim), 60, "a replacement actor-1", launcher)

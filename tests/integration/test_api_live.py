@@ -12,7 +12,7 @@ from typing import Any
 
 import httpx
 
-from tests.integration.processes import alive, children_of, interrupt, pogrl_command, wait_for
+from tests.integration.processes import alive, descendants_of, interrupt, pogrl_command, wait_for
 
 STATUS_FIELDS = {
     "run_id", "task", "algo", "obs", "phase", "global_samples", "target_samples", "iteration", "policy_version",
@@ -76,6 +76,6 @@ def test_status_metrics_and_control_of_a_live_run(tmp_path: Path) -> None:
         print(f"observed: samples held at {paused_at} while paused, grew after resume")
     finally:
         client.close()
-        children = children_of(launcher.pid)
+        children = descendants_of(launcher.pid)
         interrupt(launcher)
         wait_for(lambda: alive(children) == [], 30, "every child to exit")

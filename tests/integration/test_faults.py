@@ -10,7 +10,7 @@ from pathlib import Path
 import yaml
 
 from pogrl.learner.checkpoint import CHECKPOINT_FILE, load_checkpoint
-from tests.integration.processes import alive, children_of, processes_mentioning, train_command, wait_for
+from tests.integration.processes import alive, descendants_of, processes_mentioning, train_command, wait_for
 from tests.integration.test_actor_crash import cmdline
 
 
@@ -20,7 +20,7 @@ def metric_lines(run_dir: Path) -> list[dict[str, float]]:
 
 
 def learner_pid(launcher: subprocess.Popen[bytes]) -> int | None:
-    for pid in children_of(launcher.pid):
+    for pid in descendants_of(launcher.pid):
         if " learner " in cmdline(pid):
             return pid
     return None
@@ -45,7 +45,7 @@ def test_sigkill_learner_it_is_resumed_ctrl_c_keeps_its_count_and_resume_continu
         assert "--resume-if-present" in cmdline(learner_pid(launcher) or 0)  # from its checkpoint
         wait_for(lambda: len(metric_lines(run_dir)) > killed_at, 120, "an iteration of the restarted learner",
                  launcher)
-        children = children_of(launcher.pid)
+        children = descendants_of(launcher.pid)
         launcher.send_signal(signal.SIGINT)
         print("injected: SIGINT to the launcher")
         assert launcher.wait(timeout=60) == 130
@@ -78,8 +78,8 @@ def test_sigint_during_startup_still_cleans_up(tmp_path: Path) -> None:
     launcher = subprocess.Popen(train_command("--steps", "1000000", "--run-dir", str(run_dir)),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        wait_for(lambda: len(children_of(launcher.pid)) >= 3, 60, "services to start", launcher)
-        children = children_of(launcher.pid)
+        wait_for(lambda: len(descendants_of(launcher.pid)) >= 3, 60, "services to start", launcher)
+        children = descendants_of(launcher.pid)
         launcher.send_signal(signal.SIGINT)
         print(f"injected: SIGINT to the launcher while {len(children)} children start")
         assert launcher.wait(timeout=60) == 130

@@ -18,7 +18,7 @@ from pogrl.proto.messages import CommandName
 from pogrl.services.bus.security import CONTROL_USER
 from pogrl.services.bus.zenoh_bus import ZenohBus
 from pogrl.services.config.settings import BusSettings, load_config
-from tests.integration.processes import alive, children_of, interrupt, pogrl_command, train_command, wait_for
+from tests.integration.processes import alive, descendants_of, interrupt, pogrl_command, train_command, wait_for
 from tests.integration.test_actor_crash import cmdline
 
 STEPS, CHUNK, BATCH = 4096, 32, 512
@@ -29,7 +29,7 @@ ROLE_KEYS = {"actor": "actors", "learner": "learner", "scheduler": "scheduler", 
 
 
 def role_pid(launcher: subprocess.Popen[bytes], role: str) -> int | None:
-    for pid in children_of(launcher.pid):
+    for pid in descendants_of(launcher.pid):
         words = cmdline(pid).split()
         if "pogrl.cli.main" in words and words[words.index("pogrl.cli.main") + 1] == role:
             return pid
@@ -71,7 +71,7 @@ def test_sigkill_a_role_mid_run_it_is_restarted_and_the_run_completes_exactly(
             wait_for(lambda: api_status(api_port) is not None, 120, "the API", launcher)
         victim = role_pid(launcher, role)
         assert victim is not None
-        children = children_of(launcher.pid)
+        children = descendants_of(launcher.pid)
         subprocess.run(["kill", "-KILL", str(victim)], check=True)
         print(f"injected: SIGKILL to the {role} (pid {victim}) after {len(metrics(run_dir))} iterations")
         if role == "api":
@@ -124,7 +124,7 @@ def test_a_stop_command_ends_the_run_cleanly_and_resume_finishes_the_budget(tmp_
     launcher, run_dir = start(tmp_path)
     try:
         wait_for(lambda: len(metrics(run_dir)) >= KILLED_AT, 120, f"{KILLED_AT} iterations", launcher)
-        children = children_of(launcher.pid)
+        children = descendants_of(launcher.pid)
         send_command(run_dir, "stop")
         print(f"injected: a stop command after {len(metrics(run_dir))} iterations")
         rc = launcher.wait(timeout=120)

@@ -11,14 +11,14 @@ from pathlib import Path
 import yaml
 
 from pogrl.scheduler.persistence import SCHEDULER_STATE_FILE, load_state
-from tests.integration.processes import alive, children_of, interrupt, train_command, wait_for
+from tests.integration.processes import alive, descendants_of, interrupt, train_command, wait_for
 from tests.integration.test_actor_crash import cmdline
 
 STEPS, STARTS, MAX_AHEAD, ENVS = 2000, 200, 100, 2
 
 
 def scheduler_pid(launcher: subprocess.Popen[bytes]) -> int | None:
-    for pid in children_of(launcher.pid):
+    for pid in descendants_of(launcher.pid):
         if "scheduler" in cmdline(pid).split():
             return pid
     return None
@@ -40,7 +40,7 @@ def test_sigkill_the_scheduler_mid_run_it_is_restarted_and_counts_stay_exact(tmp
         wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 2, 180, "two iterations", launcher)
         victim = scheduler_pid(launcher)
         assert victim is not None
-        launcher_children = children_of(launcher.pid)
+        launcher_children = descendants_of(launcher.pid)
         before = load_state(run_dir / SCHEDULER_STATE_FILE)
         assert before is not None
         subprocess.run(["kill", "-KILL", str(victim)], check=True)

@@ -17,7 +17,8 @@ import pytest
 import yaml
 
 from pogrl.core import Subscription
-from pogrl.proto import Decoder, Keys, SampleReport, TrajectoryChunk
+from pogrl.proto import Decoder, Keys, SampleReport
+from pogrl.proto.codec import chunk_decoder
 from pogrl.services.bus.zenoh_bus import connect_when_ready
 from pogrl.services.config.settings import BusSettings
 from tests.integration.open_bus import free_port
@@ -44,7 +45,7 @@ class ChunkLog:
 
     def drain(self) -> None:
         for sample in self.subscription.inbox.drain():
-            chunk = Decoder(TrajectoryChunk).decode(sample.payload, self.run_id)
+            chunk = chunk_decoder().decode(sample.payload, self.run_id)  # chunks or bulks
             self.samples[chunk.actor_id] += chunk.n_new
             self.versions[chunk.actor_id].add(chunk.policy_version)
 

@@ -9,7 +9,14 @@ from pathlib import Path
 
 import pytest
 
-from tests.integration.processes import alive, children_of, processes_mentioning, train_command, wait_for
+from tests.integration.processes import (
+    alive,
+    descendants_of,
+    processes_mentioning,
+    role_processes,
+    train_command,
+    wait_for,
+)
 
 SUMMARY_FIELDS = {"task", "algo", "obs", "steps", "iterations", "policy_version", "wall_s", "return_last40"}
 
@@ -52,13 +59,36 @@ def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
     try:
         metrics = run_dir / "metrics.jsonl"
         wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first update", launcher)
-        children = children_of(launcher.pid)
-        print("injected SIGINT into the launcher; live children before:", children)
-        assert len(children) == 5  # router, scheduler, learner, 2 actors
+        roles, everything = role_processes(launcher.pid), descendants_of(launcher.pid)
+        print("injected SIGINT into the launcher; roles before:", roles, "all processes below it:", everything)
+        assert len(roles) == 5  # router, scheduler, learner, 2 actors
         launcher.send_signal(signal.SIGINT)
         assert launcher.wait(timeout=60) == 130
-        wait_for(lambda: alive(children) == [], 30, "every child to exit")
-        print("observed: launcher exit 130, no child left")
+        wait_for(lambda: alive(everything) == [], 30, "every process below the launcher to exit")
+        print("observed: launcher exit 130, no process left (the warm interpreter's included)")
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()
+
+
+def test_a_killed_launcher_leaves_no_process_behind(run_dir: Path) -> None:
+    """SIGKILL gives the launcher no chance to stop its roles: each must notice on its own (the spawned ones
+    watch the launcher, the forked ones the warm interpreter, which exits with the launcher)."""
+    launcher = subprocess.Popen(
+        train_command("--steps", "10000000", "--actors", "1", "--run-dir", str(run_dir)),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    try:
+        metrics = run_dir / "metrics.jsonl"
+        wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first update", launcher)
+        roles, everything = role_processes(launcher.pid), descendants_of(launcher.pid)
+        assert len(roles) == 4  # router, scheduler, learner, 1 actor
+        launcher.kill()
+        launcher.wait(timeout=30)
+        print("injected: SIGKILL to the launcher; processes below it before:", everything)
+        wait_for(lambda: alive(everything) == [], 60, "every process below the killed launcher to exit")
+        print("observed: no process left")
     finally:
         if launcher.poll() is None:
             launcher.kill()

@@ -182,6 +182,8 @@ def test_samples_over_max_policy_lag_are_dropped_and_the_rest_trained_with_their
     assert metrics["batch_samples"] == 2 * len(accepted)
     assert metrics["policy_lag/max"] == max_lag
     assert metrics["policy_lag/mean"] == pytest.approx(sum(accepted) / len(accepted))
+    # the lag of what the update trained on: here the same samples, at the same version
+    assert (metrics["lag/versions_mean"], metrics["lag/versions_max"]) == (metrics["policy_lag/mean"], max_lag)
     assert metrics["dropped/policy_lag"] == 3 - max_lag
     assert metrics["dropped/not_accepting"] == 0
 

@@ -9,6 +9,7 @@ import pytest
 import torch
 
 from pogrl.learner.ppo import PPO, ActorCritic, PPOConfig, ppo_loss, ppo_update
+from pogrl.learner.ppo.learning import log_prob_entropy
 from pogrl.learner.rollout import RolloutBatch
 from pogrl.policy.history import HistoryLayout
 
@@ -175,3 +176,48 @@ def test_ppo_agent_state_dict_round_trip() -> None:
     a = source.update(batch, torch.Generator().manual_seed(5))
     b = target.update(batch, torch.Generator().manual_seed(5))
     assert a == b
+
+
+@pytest.mark.parametrize(("discrete", "obs_norm"), [(True, False), (False, False), (True, True), (False, True)])
+def test_closed_form_log_probs_and_entropy_are_the_distributions(discrete: bool, obs_norm: bool) -> None:
+    layout = HistoryLayout(obs_dim=3, action_dim=2, discrete=discrete, length=2)
+    model = _model(PPOConfig(batch_steps=16, minibatches=2, hidden=(16,), obs_norm=obs_norm), layout)
+    with torch.no_grad():
+        if not discrete:
+            model.policy.log_std.copy_(torch.tensor([-0.7, 0.4]))  # unequal widths: a per-dim slip would show
+        if obs_norm:
+            model.policy.obs_mean.copy_(torch.linspace(-1.0, 1.0, layout.input_dim))
+            model.policy.obs_std.copy_(torch.linspace(0.5, 2.0, layout.input_dim))
+    batch = _batch(model, n=32)
+    log_probs, entropy = log_prob_entropy(model.policy, batch.inputs, batch.actions)
+    dist = model.policy.distribution(batch.inputs)
+    torch.testing.assert_close(log_probs, dist.log_prob(batch.actions), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(entropy, dist.entropy(), rtol=1e-5, atol=1e-6)
+
+
+def test_closed_form_log_probs_carry_the_gradient_of_the_distributions() -> None:
+    layout = HistoryLayout(obs_dim=3, action_dim=2, discrete=False, length=2)
+    model = _model(layout=layout)
+    batch = _batch(model, n=32)
+    grads = []
+    for closed_form in (True, False):
+        model.zero_grad()
+        if closed_form:
+            log_probs, entropy = log_prob_entropy(model.policy, batch.inputs, batch.actions)
+        else:
+            dist = model.policy.distribution(batch.inputs)
+            log_probs, entropy = dist.log_prob(batch.actions), dist.entropy()
+        (log_probs.mean() + entropy.mean()).backward()
+        grads.append([p.grad.clone() for p in model.policy.parameters() if p.grad is not None])
+    assert len(grads[0]) == len(grads[1]) == len(list(model.policy.parameters()))
+    for a, b in zip(*grads, strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-7)
+
+
+def test_ppo_refuses_a_squashed_policy() -> None:
+    from pogrl.policy.networks import PolicyNet
+    from pogrl.proto import PolicySpec
+
+    policy = PolicyNet(PolicySpec(kind="squashed_gaussian", input_dim=4, action_dim=1, hidden=[8], activation="relu"))
+    with pytest.raises(ValueError, match="categorical or Gaussian"):
+        log_prob_entropy(policy, torch.zeros(2, 4), torch.zeros(2, 1))

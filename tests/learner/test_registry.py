@@ -14,10 +14,11 @@ from pogrl.learner.registry import AlgorithmBuilder, RunFacts
 def test_the_built_ins_come_first_and_each_builder_names_its_own_section() -> None:
     assert registry.names()[:5] == ["ppo", "ppo-lstm", "copos", "trpo", "sac"]
     sections = {name: registry.get(name).section for name in registry.builtin_names()}
-    assert sections == {"ppo": "ppo", "ppo-lstm": "ppo_lstm", "copos": "copos", "trpo": "trpo", "sac": "sac"}
+    assert sections == {"ppo": "ppo", "ppo-lstm": "ppo_lstm", "copos": "copos", "trpo": "trpo", "sac": "sac",
+                        "distill": "distill"}
     families = {name: registry.get(name).family for name in registry.builtin_names()}
     assert families == {"ppo": "on-policy", "ppo-lstm": "on-policy", "copos": "on-policy", "trpo": "on-policy",
-                        "sac": "off-policy"}
+                        "sac": "off-policy", "distill": "on-policy"}
 
 
 def test_an_unknown_algorithm_is_named_with_the_known_ones() -> None:

@@ -239,4 +239,4 @@ def test_refuses_chunks_without_enough_context_and_empty_sampling() -> None:
 def test_memory_per_slot() -> None:
     buffer = ReplayBuffer(LAYOUT, 1000)
     d, a = LAYOUT.obs_dim, LAYOUT.action_dim
-    assert buffer.nbytes == 1000 * (4 * (2 * d + a + 2) + 8 + 3)
+    assert buffer.nbytes == 1000 * (4 * (2 * d + a + 3) + 8 + 3)  # float32 rows, rewards, versions; int64 segment

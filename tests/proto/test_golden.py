@@ -35,6 +35,7 @@ from pogrl.proto import (
     SampleReport,
     ScheduleSpec,
     Stats,
+    TrajectoryBulk,
     TrajectoryChunk,
     encode,
 )
@@ -444,7 +445,8 @@ def _fields(struct: type) -> list[str]:
 
 
 @pytest.mark.parametrize(
-    "struct", [TrajectoryChunk, MixingState, PolicyWeights, SampleReport, Command, Stats, LearnerMetrics]
+    "struct", [TrajectoryChunk, TrajectoryBulk, MixingState, PolicyWeights, SampleReport, Command, Stats,
+               LearnerMetrics]
 )
 def test_docs_list_every_message_field(struct: type) -> None:
     assert HEADER + DOC_TABLES[struct.__name__] == ["type", *_fields(struct)]

@@ -251,12 +251,13 @@ def test_not_a_map_is_schema(value: object) -> None:
 
 
 @pytest.mark.parametrize(
-    "stem", ["trajectory_chunk_discrete", "mixing_state", "policy_weights", "sample_report", "command", "stats"]
+    "stem", ["trajectory_chunk_discrete", "trajectory_bulk", "mixing_state", "policy_weights", "sample_report",
+             "command", "stats"]
 )
 def test_missing_required_field(stem: str) -> None:
     message = G.golden_messages()[stem]
     optional = {"args", "issued_by", "counters", "policy_state", "credits", "sample_limit", "actors",
-                "iteration_start_samples", "epoch", "schedule"}
+                "iteration_start_samples", "epoch", "schedule", "minor"}
     for field in message.__struct_fields__:
         if field in optional:
             continue

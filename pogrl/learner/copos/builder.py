@@ -7,7 +7,12 @@ from typing import Any
 
 from pogrl.learner.copos.config import COPOSConfig
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
-from pogrl.learner.trust_region.builder import mujoco_batch_preset, no_policy_lag, trust_region_policy_spec
+from pogrl.learner.trust_region.builder import (
+    mujoco_batch_preset,
+    no_policy_lag,
+    one_learner,
+    trust_region_policy_spec,
+)
 
 
 def _build(config: COPOSConfig, context: AgentContext) -> Any:
@@ -23,7 +28,8 @@ def _resolve(config: COPOSConfig, steps: int) -> COPOSConfig:
 
 BUILDER = AlgorithmBuilder(
     name="copos", section="copos", config=COPOSConfig, family="on-policy", policy_spec=trust_region_policy_spec,
-    build=_build, resolve=_resolve, constraints=(no_policy_lag("copos"),),
+    build=_build, resolve=_resolve, constraints=(no_policy_lag("copos"), one_learner("copos")),
     presets={"mujoco": mujoco_batch_preset(entropy_exact_continuous=True)},
+    preload=("pogrl.learner.copos.agent",),
     summary="compatible policy search (the paper's main algorithm): KL and entropy bounds, natural gradient",
 )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import torch
@@ -23,22 +24,24 @@ class PPO:
         self.config = config
         self.model = ActorCritic(layout, config)
         self.policy = self.model.policy
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, eps=1e-5)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.lr, eps=1e-5, fused=True)
         self.input_stats = InputStatistics(layout.input_dim) if config.obs_norm else None
         self.batch_steps = config.batch_steps
         self.gamma = config.gamma
         self.gae_lambda = config.gae_lambda
         self.critic_view = config.critic_view
+        self.grad_hook: Callable[[torch.optim.Optimizer], None] | None = None  # between backward and step
 
     def values(self, inputs: torch.Tensor) -> torch.Tensor:
         return self.model.value(inputs if self.input_stats is None else self.input_stats.value_inputs(inputs))
 
     def update(self, batch: RolloutBatch, generator: torch.Generator) -> dict[str, float]:
         if self.input_stats is None:
-            return ppo_update(self.model, self.optimizer, batch, self.config, generator)
+            return ppo_update(self.model, self.optimizer, batch, self.config, generator, self.grad_hook)
         value_inputs = self.input_stats.value_inputs(batch.value_inputs)
         standardised = RolloutBatch(**{**batch._asdict(), "critic_inputs": value_inputs})
-        info = ppo_update(self.model, self.optimizer, standardised, self.config, generator)
+        info = ppo_update(self.model, self.optimizer, standardised, self.config, generator,
+                          self.grad_hook)
         self.input_stats.update(batch.inputs, batch.value_inputs, self.policy)
         return info
 

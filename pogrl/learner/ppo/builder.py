@@ -24,4 +24,5 @@ def _build(config: PPOConfig, context: AgentContext) -> Any:
 
 BUILDER = AlgorithmBuilder(name="ppo", section="ppo", config=PPOConfig, family="on-policy",
                            policy_spec=ppo_policy_spec, build=_build,
+                           preload=("pogrl.learner.ppo.agent",), data_parallel=True,
                            summary="PPO, clipped surrogate, on the policy's history window")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from pogrl.learner.ppo_lstm.config import PPOLSTMConfig
-from pogrl.learner.registry import AgentContext, AlgorithmBuilder
+from pogrl.learner.registry import AgentContext, AlgorithmBuilder, single_learner
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
@@ -24,4 +24,6 @@ def _build(config: PPOLSTMConfig, context: AgentContext) -> Any:
 
 BUILDER = AlgorithmBuilder(name="ppo-lstm", section="ppo_lstm", config=PPOLSTMConfig, family="on-policy",
                            policy_spec=ppo_lstm_policy_spec, build=_build, recurrent=True,
+                           constraints=(single_learner("ppo-lstm", "its sequence update has no gradient all-reduce"),),
+                           preload=("pogrl.learner.ppo_lstm.agent",),
                            summary="PPO with an LSTM policy over the newest frame (the paper's recurrent baseline)")

@@ -7,13 +7,16 @@ parameters: the actor loss reads detached critic weights, the target is computed
 gradients), the temperature gradient is written in closed form, and one fused Adam call steps
 everything. Then the targets move by polyak averaging. (SB3 steps the critics before computing the
 actor loss; the difference is one step of critic lag in the actor's gradient.) The twin critics are
-one fused module (`QEnsemble`) and the diagnostics leave the graph in one call.
+one fused module (`QEnsemble`); Q(s, a) and Q(s, pi(s)) share the histories' first-layer features; the
+diagnostics leave the graph in one call. `matmul_dtype="bfloat16"` runs the forward passes under a
+bfloat16 autocast (the backward follows it); the default keeps float32 throughout.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -78,6 +81,7 @@ class SAC:
         self._target = self.critic_target.params()
         self._frozen = [t.detach() for t in self._online]  # share storage: always the current weights
         self._noise = torch.empty(0)
+        self.grad_hook: Callable[[torch.optim.Optimizer], None] | None = None  # between backward and step
 
     def to(self, device: torch.device | str) -> SAC:
         """Move networks, targets, temperature, optimiser state and noise generator to `device` (in place).
@@ -134,6 +138,8 @@ class SAC:
         alpha = self.log_alpha.detach().exp()
         losses = self._losses_and_grads(batch, noise, alpha)
         self.log_alpha.grad = temperature_grad(losses.log_probs, self.target_entropy)
+        if self.grad_hook is not None:
+            self.grad_hook(self.optimizer)
         self.optimizer.step()
         self.num_updates += 1
         if self.num_updates % self.config.target_update_interval == 0:
@@ -147,17 +153,22 @@ class SAC:
 
     def _losses_and_grads(self, batch: ReplayBatch, noise: torch.Tensor, alpha: torch.Tensor) -> Losses:
         """The losses of `learning`, and their gradients in `.grad` by one backward pass."""
+        with torch.autocast(self.log_alpha.device.type, torch.bfloat16, enabled=self.config.matmul_dtype == "bfloat16"):
+            losses = self._losses(batch, noise, alpha)
+        self.optimizer.zero_grad(set_to_none=True)  # backward then hands its gradient tensors over: no fill, no add
+        (losses.critic + losses.actor).backward()  # disjoint parameters: one backward pass serves both losses
+        return Losses(losses.critic.detach(), losses.actor.detach(), losses.q.detach(), losses.log_probs.detach())
+
+    def _losses(self, batch: ReplayBatch, noise: torch.Tensor, alpha: torch.Tensor) -> Losses:
+        """The forward passes: the critic target, both losses and what the diagnostics read."""
         n = len(batch)
         target = critic_target(self.policy, self.critic_target, batch.next_inputs, batch.critic_next_inputs,
                                batch.rewards, batch.terminated, alpha, self.config.gamma, noise[n:])
-        q = self.critic(batch.critic_inputs, batch.actions)
+        features = self.critic.features(batch.critic_inputs)  # the histories' share, read by both Q evaluations
+        q = self.critic.head(features, batch.actions, self._online)
         pi_actions, pi_log_probs = self.policy.squashed_sample(batch.inputs, noise[:n])
-        q_pi = self.critic(batch.critic_inputs, pi_actions, self._frozen)  # no gradient to the critics
-        loss_q = critic_loss(q, target)
-        loss_pi = actor_loss(pi_log_probs, q_pi, alpha)
-        self.optimizer.zero_grad(set_to_none=False)
-        (loss_q + loss_pi).backward()  # disjoint parameters: one backward pass serves both losses
-        return Losses(loss_q.detach(), loss_pi.detach(), q.detach(), pi_log_probs.detach())
+        q_pi = self.critic.head(features.detach(), pi_actions, self._frozen)  # no gradient to the critics
+        return Losses(critic_loss(q, target), actor_loss(pi_log_probs, q_pi, alpha), q, pi_log_probs)
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume: networks, targets, optimisers, log_alpha, counters, noise state."""

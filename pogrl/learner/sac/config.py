@@ -29,8 +29,9 @@ class SACConfig:
     """Updates between target updates."""
     updates_per_step: float = 1.0
     """Gradient steps per environment step."""
-    learning_starts: int = 10_000
-    """Environment steps before the first update (SB3's default)."""
+    learning_starts: int = 100
+    """Environment steps before the first update: SB3's default, 100; the masked MuJoCo tasks take RL Zoo's
+    10,000 (preset `sac/mujoco-warmup`)."""
     init_alpha: float = 1.0
     """Initial temperature (SB3's "auto" starts at 1.0)."""
     target_entropy: float | None = None
@@ -44,6 +45,10 @@ class SACConfig:
     """Updates per learner iteration: a weights broadcast and a metrics record."""
     max_ahead_steps: int = 1000
     """The data's most environment steps ahead of the updates it calls for (the actors' credits)."""
+    matmul_dtype: Literal["float32", "bfloat16"] = "float32"
+    """Precision of the update's matrix products: bfloat16 runs the forward passes under torch.autocast (weights,
+    optimiser state, Q outputs and losses stay float32), about 1.7x the float32 update rate on a CPU with
+    AVX512-BF16 (docs/performance.md), gradients within about 5% of float32's."""
     replay_checkpoint_every: int = 0
     """Learner iterations between replay-buffer checkpoints (replay.pt, restored by --resume); 0: the replay is
     not saved and refills on resume."""
@@ -64,5 +69,7 @@ class SACConfig:
             raise ValueError("lr and init_alpha must be positive")
         if self.replay_mode not in REPLAY_MODES:
             raise ValueError(f"replay_mode must be one of {REPLAY_MODES}, got {self.replay_mode!r}")
+        if self.matmul_dtype not in ("float32", "bfloat16"):
+            raise ValueError(f"matmul_dtype must be 'float32' or 'bfloat16', got {self.matmul_dtype!r}")
         if self.critic_view not in ("same", "full"):
             raise ValueError(f"critic_view must be 'same' or 'full', got {self.critic_view!r}")

@@ -2,7 +2,9 @@
 
 The policy is a plain `PolicyNet` of kind "squashed_gaussian", so actors rebuild it from its
 `PolicySpec`. The critics are one module with a leading ensemble dimension: every layer is one
-`torch.baddbmm` for all members, so the twin Q networks cost one matmul per layer, not two.
+batched matmul for all members, so the twin Q networks cost one matmul per layer, not two. Wide
+layers add their bias after `torch.bmm` (a quarter less CPU time on one thread than `torch.baddbmm`,
+whose beta=1 path is slow there); narrow ones use `baddbmm`.
 """
 
 from __future__ import annotations
@@ -63,8 +65,9 @@ class QEnsemble(nn.Module):
         super().__init__()
         if activation not in ("relu", "tanh"):
             raise ValueError(f"unknown activation {activation!r}")
+        self.input_dim = input_dim
         self.members = members
-        # in place on each layer's fresh baddbmm output (its backward does not read that output): no extra tensor
+        # in place on each layer's fresh matmul output (its backward does not read that output): no extra tensor
         self.activation = torch.relu_ if activation == "relu" else torch.tanh_
         widths = [input_dim + action_dim, *hidden, 1]
         self.weights = nn.ParameterList()
@@ -86,8 +89,29 @@ class QEnsemble(nn.Module):
         `params` (from `params()`, e.g. detached copies for the actor loss) replace the module's own.
         """
         tensors = self.params() if params is None else params
-        x = torch.cat([inputs, actions], dim=-1).expand(self.members, -1, -1)
-        last = len(tensors) // 2 - 1
-        for i in range(last):
-            x = self.activation(torch.baddbmm(tensors[2 * i + 1], x, tensors[2 * i]))
-        return torch.baddbmm(tensors[2 * last + 1], x, tensors[2 * last]).squeeze(-1)
+        return self.head(self.features(inputs, tensors), actions, tensors)
+
+    def features(self, inputs: torch.Tensor, params: Sequence[torch.Tensor] | None = None) -> torch.Tensor:
+        """The histories' share of the first layer's pre-activation, bias included: [members, n, hidden[0]].
+
+        Q of several action batches at the same histories (the batch's and the policy's) reads one
+        `features`; `head` adds each batch's share.
+        """
+        weight, bias = (self.params() if params is None else params)[:2]
+        return torch.bmm(inputs.expand(self.members, -1, -1), weight[:, : self.input_dim]).add_(bias)
+
+    def head(self, features: torch.Tensor, actions: torch.Tensor, params: Sequence[torch.Tensor]) -> torch.Tensor:
+        """Q values [members, n] from the histories' `features` and [n, action_dim] actions."""
+        x = torch.baddbmm(features, actions.expand(self.members, -1, -1), params[0][:, self.input_dim :])
+        last = len(params) // 2 - 1
+        for i in range(1, last):
+            x = torch.bmm(self.activation(x), params[2 * i]).add_(params[2 * i + 1])
+        return float32_layer(params[2 * last + 1], self.activation(x), params[2 * last]).squeeze(-1)
+
+
+def float32_layer(bias: torch.Tensor, x: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """`baddbmm(bias, x, weight)` in float32 even under a bfloat16 autocast: Q values of hundreds keep the
+    small differences the TD error is made of (bfloat16 spaces them 2 apart at 300). Negligible work: one
+    output per member."""
+    with torch.autocast(x.device.type, enabled=False):
+        return torch.baddbmm(bias, x.float(), weight)

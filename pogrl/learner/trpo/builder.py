@@ -6,7 +6,12 @@ from typing import Any
 
 from pogrl.learner.registry import AgentContext, AlgorithmBuilder
 from pogrl.learner.trpo.config import TRPOConfig
-from pogrl.learner.trust_region.builder import mujoco_batch_preset, no_policy_lag, trust_region_policy_spec
+from pogrl.learner.trust_region.builder import (
+    mujoco_batch_preset,
+    no_policy_lag,
+    one_learner,
+    trust_region_policy_spec,
+)
 
 
 def _build(config: TRPOConfig, context: AgentContext) -> Any:
@@ -17,6 +22,7 @@ def _build(config: TRPOConfig, context: AgentContext) -> Any:
 
 BUILDER = AlgorithmBuilder(
     name="trpo", section="trpo", config=TRPOConfig, family="on-policy", policy_spec=trust_region_policy_spec,
-    build=_build, constraints=(no_policy_lag("trpo"),), presets={"mujoco": mujoco_batch_preset()},
+    build=_build, constraints=(no_policy_lag("trpo"), one_learner("trpo")), presets={"mujoco": mujoco_batch_preset()},
+    preload=("pogrl.learner.trpo.agent",),
     summary="trust-region policy optimisation (a KL bound, natural gradient, line search)",
 )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pogrl.learner.registry import Constraint, Preset, RunFacts
+from pogrl.learner.registry import Constraint, Preset, RunFacts, single_learner
 from pogrl.policy.history import HistoryLayout
 from pogrl.proto import PolicySpec
 
@@ -24,6 +24,11 @@ def _no_policy_lag(facts: RunFacts) -> bool:
 def no_policy_lag(name: str) -> Constraint:
     return Constraint(_no_policy_lag, f"max_policy_lag must be 0 for {name}: its trust region takes the current "
                                       "policy as the one that acted the batch")
+
+
+def one_learner(name: str) -> Constraint:
+    return single_learner(name, "its conjugate-gradient step, line search and value fit are not all-reduced "
+                                "across a learner group")
 
 
 def mujoco_batch_preset(**extra: Any) -> Preset:

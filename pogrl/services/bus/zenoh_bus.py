@@ -13,7 +13,8 @@ from typing import Any
 import zenoh
 
 from pogrl.core import Closeable, LivelinessCallback, Sample, Subscription
-from pogrl.services.bus.memory import DEFAULT_INBOX, BoundedInbox
+from pogrl.proto import RejectReason
+from pogrl.services.bus.memory import DEFAULT_INBOX
 from pogrl.services.bus.zenoh_security import security_inserts
 from pogrl.services.config.settings import BusSettings
 
@@ -38,13 +39,112 @@ def zenoh_config(settings: BusSettings) -> zenoh.Config:
     return config
 
 
-@dataclass
-class _ZenohSubscription:
-    handle: Any
-    inbox: BoundedInbox
+class FifoInbox:
+    """A subscription's inbox over a Zenoh FIFO channel (`zenoh.handlers.FifoChannel`): no Python callback per
+    sample. Samples wait in the channel in arrival order, and only `drain` (or `get`), on the service's own
+    thread, takes them (`try_recv`).
+
+    To wake the service, a second subscriber on the same key fills a one-slot ring channel (Zenoh keeps the
+    newest) that a bell thread waits on (`recv`, outside the GIL): it sets `wake`, then waits for the next
+    drain, so a burst costs one thread hand-off per drain, not one per sample. A full FIFO makes Zenoh wait
+    (back-pressure, what a reliable BLOCK publisher gets anyway) instead of dropping. Drained samples are
+    checked as BoundedInbox checks them on arrival: a payload over `max_bytes` is dropped uncopied
+    (`oversized`), and past `per_key` samples of one key in one drain the rest are dropped (`inbox_full`), so
+    a peer flooding its own key cannot crowd out the others.
+    """
+
+    def __init__(self, data: Any, bell: Any, wake: threading.Event | None, max_bytes: int | None,
+                 per_key: int | None) -> None:
+        self._data, self._bell = data, bell
+        self._channel = data.handler
+        self._wake = wake
+        self.max_bytes = max_bytes
+        self.per_key = per_key
+        self._lock = threading.Lock()
+        self._arrived = threading.Event()  # the bell rang since the last drain
+        self._drained = threading.Event()  # a drain ran since the bell last rang
+        self.overflow = 0
+        self.oversized = 0
+        self._ringer = threading.Thread(target=self._ring, args=(bell.handler,), name="zenoh-bell", daemon=True)
+        self._ringer.start()
+
+    def _ring(self, bell: Any) -> None:
+        while True:
+            try:
+                bell.recv()
+            except zenoh.ZError:  # the channel closed: the subscription was undeclared
+                return
+            self._drained.clear()  # before the wake: the drain it causes is the one waited for
+            self._arrived.set()
+            if self._wake is not None:
+                self._wake.set()
+            self._drained.wait()
+
+    def drain(self, limit: int | None = None) -> list[Sample]:
+        self._arrived.clear()
+        samples: list[Sample] = []
+        per_key: dict[str, int] = {}
+        try:
+            while limit is None or len(samples) < limit:
+                raw = self._channel.try_recv()
+                if raw is None:
+                    break
+                sample = self._admit(raw, per_key)
+                if sample is not None:
+                    samples.append(sample)
+            else:
+                if self._wake is not None:  # stopped at the limit: more may wait, so the service comes back
+                    self._wake.set()
+                self._arrived.set()
+        except zenoh.ZError:  # closed while draining
+            pass
+        self._drained.set()
+        return samples
+
+    def _admit(self, raw: Any, per_key: dict[str, int]) -> Sample | None:
+        size, key = len(raw.payload), str(raw.key_expr)
+        with self._lock:
+            if self.max_bytes is not None and size > self.max_bytes:
+                self.oversized += 1
+                return None
+            if self.per_key is not None:
+                per_key[key] = per_key.get(key, 0) + 1
+                if per_key[key] > self.per_key:
+                    self.overflow += 1
+                    return None
+        return Sample(key, raw.payload.to_bytes())
+
+    def get(self, timeout: float | None = None) -> Sample | None:
+        """One sample, waiting up to `timeout` seconds for it (None: no limit)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            taken = self.drain(limit=1)
+            if taken:
+                return taken[0]
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                return None
+            self._arrived.wait(left)
+
+    def take_drops(self) -> dict[RejectReason, int]:
+        with self._lock:
+            drops: dict[RejectReason, int] = {"inbox_full": self.overflow, "oversized": self.oversized}
+            self.overflow = self.oversized = 0
+        return {reason: count for reason, count in drops.items() if count}
 
     def close(self) -> None:
-        self.handle.undeclare()
+        self._data.undeclare()
+        self._bell.undeclare()  # closes the bell's channel: its recv raises and the thread ends
+        self._drained.set()
+        self._ringer.join(5.0)
+
+
+@dataclass
+class _ZenohSubscription:
+    inbox: FifoInbox
+
+    def close(self) -> None:
+        self.inbox.close()
 
 
 @dataclass
@@ -56,7 +156,7 @@ class _Undeclare:
 
 
 class ZenohBus:
-    """A Zenoh session. Callbacks only hand samples to an inbox; services work on their own threads."""
+    """A Zenoh session. Subscriptions fill FIFO channels that services drain on their own threads."""
 
     def __init__(self, settings: BusSettings) -> None:
         zenoh.init_log_from_env_or("error")
@@ -80,16 +180,9 @@ class ZenohBus:
 
     def subscribe(self, key: str, *, maxsize: int = DEFAULT_INBOX, wake: threading.Event | None = None,
                   max_bytes: int | None = None, per_key: int | None = None) -> Subscription:
-        inbox = BoundedInbox(maxsize, wake, max_bytes, per_key)
-
-        def on_sample(sample: zenoh.Sample) -> None:
-            key = str(sample.key_expr)
-            if inbox.admits(len(sample.payload), key):  # before the copy: an oversized or flooding payload costs none
-                inbox.put(Sample(key, sample.payload.to_bytes()))
-            elif wake is not None:
-                wake.set()
-
-        subscription = _ZenohSubscription(self.session.declare_subscriber(key, on_sample), inbox)
+        data = self.session.declare_subscriber(key, zenoh.handlers.FifoChannel(maxsize))
+        bell = self.session.declare_subscriber(key, zenoh.handlers.RingChannel(1))
+        subscription = _ZenohSubscription(FifoInbox(data, bell, wake, max_bytes, per_key))
         self._owned.append(subscription)
         return subscription
 

@@ -24,10 +24,12 @@ from pogrl.actor.observation.spec import ObservationSpec, StageSpec
 from pogrl.actor.tasks import Task, make_task
 from pogrl.learner import registry
 from pogrl.learner.copos import COPOSConfig
+from pogrl.learner.distill import DistillConfig
 from pogrl.learner.loggers import LoggerName, default_loggers
 from pogrl.learner.ppo import PPOConfig
 from pogrl.learner.ppo_lstm import PPOLSTMConfig
 from pogrl.learner.sac import SACConfig
+from pogrl.learner.sharding import shard_section
 from pogrl.learner.trpo import TRPOConfig
 from pogrl.scheduler import Schedule, ScheduleKind, make_schedule
 from pogrl.services.bus.security import BusSecurity
@@ -100,8 +102,8 @@ class RunConfig(_Frozen):
     task_options: dict[str, Any] = {}
     """The task's own options (e.g. RockSample max_steps), validated by the task."""
     algo: str = Field("ppo", examples=registry.builtin_names())
-    """The algorithm: ppo, ppo-lstm, copos, trpo, sac, or one a plugin registers; its settings are the section of
-    the same name (ppo-lstm: ppo_lstm)."""
+    """The algorithm: ppo, ppo-lstm, copos, trpo, sac, distill, or one a plugin registers; its settings are the
+    section of the same name (ppo-lstm: ppo_lstm)."""
     plugins: list[str] = []
     """Modules every process of the run imports first; they register algorithms (pogrl.learner.registry)."""
     presets: list[str] | None = None
@@ -121,6 +123,10 @@ class RunConfig(_Frozen):
     before the update (relabel, the paper's Algorithm 1)."""
     actors: int = Field(2, ge=0)
     """Actor processes (0: only external actors, e.g. a robot, attach)."""
+    learners: int = Field(1, ge=1, le=64)
+    """Data-parallel learner processes (torch.distributed: gloo on CPU, NCCL on CUDA): actor-i's chunks go to rank
+    i % learners, each rank takes steps / learners of the budget and its share of every batch, and the ranks
+    average their gradients every step (docs/scaling.md). Above 1: ppo or sac, steps a multiple of learners."""
     envs_per_actor: int = Field(4, ge=1)
     """Environments each actor steps together."""
     history_length: int = Field(4, ge=1)
@@ -131,6 +137,9 @@ class RunConfig(_Frozen):
     """The run's seed: the learner's networks and, with each actor's index, its environments and actions."""
     torch_threads: int = Field(1, ge=1)
     """Torch threads per process."""
+    warm_start: bool = True
+    """A local launch forks the learner and actors from one warm interpreter that has imported torch once (a
+    forkserver, where the platform has one); False: each starts an interpreter of its own."""
     ppo: PPOConfig = PPOConfig()
     """PPO's settings (algo: ppo)."""
     ppo_lstm: PPOLSTMConfig = PPOLSTMConfig()
@@ -141,6 +150,8 @@ class RunConfig(_Frozen):
     """TRPO's settings (algo: trpo)."""
     sac: SACConfig = SACConfig()
     """SAC's settings (algo: sac)."""
+    distill: DistillConfig = DistillConfig()
+    """Teacher-student distillation's settings (algo: distill)."""
     plugin_sections: dict[str, dict[str, Any]] = {}
     """The settings of plugin algorithms, by section (given at the top level like a built-in's section)."""
     max_policy_lag: int | None = Field(None, ge=0)
@@ -202,6 +213,8 @@ class RunConfig(_Frozen):
         violations = self.algorithm.violations(self.facts(discrete=None))
         if violations:
             raise ValueError("; ".join(violations))
+        if self.learners > 1:
+            self._check_group()
         try:
             self.make_schedule()
         except ValueError as error:
@@ -211,6 +224,23 @@ class RunConfig(_Frozen):
         except (ValueError, TypeError) as error:
             raise ValueError(f"task {self.task!r}: {error}") from error
         return self
+
+    def _check_group(self) -> None:
+        """A learner group splits the budget and each batch evenly among its ranks (pogrl.learner.sharding)."""
+        n = self.learners
+        if not self.algorithm.data_parallel:
+            raise ValueError(f"learners must be 1 for {self.algo}: it does not run as a data-parallel learner group "
+                             "(ppo and sac do)")
+        if self.steps % n:
+            raise ValueError(f"learners {n}: steps ({self.steps}) must be a multiple of learners")
+        if getattr(self.algo_settings, "obs_norm", False):
+            raise ValueError(f"learners {n}: {self.algorithm.section}.obs_norm is not supported (each rank would keep "
+                             "its own input statistics)")
+        try:
+            shard_section(self.algo_settings, self.algorithm.family, n)
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"learners {n}: {self.algorithm.section} cannot be split among the ranks: "
+                             f"{error}") from None
 
     @property
     def algorithm(self) -> registry.AlgorithmBuilder:
@@ -227,7 +257,8 @@ class RunConfig(_Frozen):
 
     def facts(self, discrete: bool | None) -> registry.RunFacts:
         """What the algorithm's constraints check (`discrete`: the task's actions, None before its env is built)."""
-        return registry.RunFacts(discrete=discrete, obs=self.obs, max_policy_lag=self.max_policy_lag)
+        return registry.RunFacts(discrete=discrete, obs=self.obs, max_policy_lag=self.max_policy_lag,
+                                 learners=self.learners)
 
     @property
     def off_policy(self) -> bool:
@@ -341,9 +372,13 @@ def build_config(base: dict[str, Any] | None = None, sets: Sequence[str] = (), *
         raise ConfigError(str(error)) from error
     data.update({k: v for k, v in overrides.items() if v is not None})
     try:
-        return resolved(RunConfig.model_validate(data))
+        config = RunConfig.model_validate(data)
     except ValidationError as error:
         raise ConfigError(format_validation_error(error)) from error
+    try:
+        return resolved(config)
+    except ValueError as error:  # a run-dependent field that cannot be filled in (distill: an unreadable teacher)
+        raise ConfigError(f"invalid config: {error}") from error
 
 
 def resolved(config: RunConfig) -> RunConfig:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +23,8 @@ from pogrl.actor.core import task_layout
 from pogrl.actor.credit import CreditLedger
 from pogrl.core import Bus, Subscription
 from pogrl.learner.policy_spec import expected_policy_spec
-from pogrl.policy.acting import AnyActingPolicy, TensorSignature, make_acting_policy, tensor_signature
+from pogrl.policy.acting import AnyActingPolicy, TensorSignature, make_acting_policy
+from pogrl.policy.teacher import TeacherActingPolicy, signature_with_teacher
 from pogrl.proto import (
     ActorCredit,
     Command,
@@ -33,6 +34,7 @@ from pogrl.proto import (
     PolicySpec,
     PolicyWeights,
     ProtocolError,
+    TrajectoryBulk,
     TrajectoryChunk,
     encode,
 )
@@ -46,6 +48,7 @@ BATCH_STALL_S = 3.0  # at the per-version cap, how long the learner's count may 
 WEIGHTS_INBOX = 64  # weights messages held between two polls (the newest is all an actor needs)
 WEIGHTS_ENVELOPE_BYTES = 64 * 1024  # names, spec and array headers of a weights message, generously
 _DETAIL_CHARS = 200  # of a peer's value quoted in a rejection
+BULK_MINOR = 8  # the protocol minor from which a learner takes TrajectoryBulk
 
 
 def _brief(value: object) -> str:
@@ -55,15 +58,19 @@ def _brief(value: object) -> str:
 
 @dataclass(frozen=True)
 class ExpectedWeights:
-    """The weights the run's own learner publishes: its policy's spec and the tensors of that network."""
+    """The weights the run's own learner publishes: its policy's spec and the tensors of that network (and of its
+    teacher's, whose spec the run config gives)."""
 
     spec: PolicySpec
     tensors: TensorSignature
+    teacher: PolicySpec | None = None
 
     @classmethod
     def of_run(cls, config: RunConfig) -> ExpectedWeights:
-        spec = expected_policy_spec(config, task_layout(config.make_task(), config.policy_history_length))
-        return cls(spec, tensor_signature(spec))
+        layout = task_layout(config.make_task(), config.policy_history_length)
+        spec = expected_policy_spec(config, layout)
+        teacher = config.algorithm.teacher_spec(config.algo_settings, layout)
+        return cls(spec, signature_with_teacher(spec, teacher), teacher)
 
     @property
     def max_bytes(self) -> int:
@@ -110,6 +117,7 @@ class ActingLink:
         self._stall: tuple[float, int] | None = None  # at the cap: since when the learner's count stood still, and it
         self._expected: ExpectedWeights | None = None
         self._learner_appeared = False  # a learner token came since the last query: fetch its weights
+        self.learner_minor = 0  # the protocol minor of the learner whose weights are held (0: older than 8)
 
     def open(self, wake: threading.Event) -> None:
         """Derive the run's policy, subscribe, announce this process, watch learner and scheduler, and fetch
@@ -166,7 +174,9 @@ class ActingLink:
         assert self._expected is not None, "open() first"
         try:
             self._expected.check(weights)
-            policy = make_acting_policy(weights, self.seed + weights.version)
+            seed, teacher = self.seed + weights.version, self._expected.teacher
+            policy = (make_acting_policy(weights, seed) if teacher is None
+                      else TeacherActingPolicy(weights, teacher, seed))
             if held is not None:
                 policy.adopt(held)
         except ProtocolError as error:
@@ -179,6 +189,7 @@ class ActingLink:
             with self._alive_lock:
                 self._cap_version = -1  # a new learner incarnation collects its batch anew
         self.policy = policy
+        self.learner_minor = weights.minor
 
     def poll(self, stop: threading.Event) -> bool:
         """Take what arrived (a `stop` command sets `stop`); False once the run is done."""
@@ -208,8 +219,13 @@ class ActingLink:
             self._query_weights()  # the broadcast was lost or is late; a resumed learner's may be older
         return True
 
-    def send(self, chunks: list[TrajectoryChunk]) -> None:
-        """Publish chunks (reliably) and count them as spent credit until the learner has seen them."""
+    @property
+    def takes_bulk(self) -> bool:
+        """Whether the learner whose weights this process acts with takes TrajectoryBulk (protocol minor 8 on)."""
+        return self.learner_minor >= BULK_MINOR
+
+    def send(self, chunks: Sequence[TrajectoryChunk | TrajectoryBulk]) -> None:
+        """Publish chunks or bulks (reliably) and count them as spent credit until the learner has seen them."""
         for chunk in chunks:
             self.bus.publish(self._chunk_key, encode(chunk), reliable=True)
             self.ledger.sent(chunk)

@@ -59,6 +59,7 @@ class ActorService:
         link.open(wake)
         try:
             while not stop.is_set() and link.poll(stop):
+                link.send(self.core.use_bulk(link.takes_bulk))  # as the learner's minor allows; held rows as chunks
                 if not link.can_act(self.core.env_steps):
                     link.send(self.core.flush())  # rows stepped are delivered while the actor waits
                     stats.maybe_publish(self._version(), self.core.env_steps, self._counters())

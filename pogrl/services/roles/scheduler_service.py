@@ -60,14 +60,16 @@ class SchedulerService:
         self.keys = Keys(config.run_id)
         self.core = SchedulerCore(config.run_id, config.steps, config.make_schedule(),
                                   credit_quantum=config.envs_per_actor, per_iteration=not config.off_policy,
-                                  credit_slices=1 if config.off_policy else ON_POLICY_CREDIT_SLICES)
+                                  credit_slices=1 if config.off_policy else ON_POLICY_CREDIT_SLICES,
+                                  learners=config.learners)
         ahead = config.algo_settings.max_ahead_steps if config.off_policy else None
         if ahead is not None and ahead < 2 * config.actors * config.envs_per_actor:
             log.warning("%s.max_ahead_steps %d is less than two steps of credit per actor (%d actors of %d "
                         "environments): actors will often wait for credit", config.algorithm.section, ahead,
                         config.actors, config.envs_per_actor)
         self.rejections = RejectionLog("scheduler")
-        self.report_bounds = report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor)
+        self.report_bounds = report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor,
+                                           config.learners)
         self.run_dir = run_dir
         self.state_path = run_dir / SCHEDULER_STATE_FILE if run_dir else None
         self._reports = Decoder(SampleReport, max_bytes=CONTROL_MAX_BYTES)

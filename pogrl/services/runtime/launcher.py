@@ -7,7 +7,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -15,6 +15,7 @@ from typing import Any
 from pogrl.core import Bus, Service
 from pogrl.learner.artifacts import CHECKPOINT_FILE, REPLAY_FILE, SUMMARY_FILE, write_json_atomic
 from pogrl.proto import PROTOCOL_MAJOR, Command, Decoder, Keys, MixingState, ProtocolError, SampleReport, encode
+from pogrl.proto.assignment import learner_id, learner_rank
 from pogrl.scheduler.report_check import ReportBounds, report_bounds
 from pogrl.services.bus.credentials import write_embedded_secrets
 from pogrl.services.bus.memory import MemoryBus, MemoryHub
@@ -22,10 +23,12 @@ from pogrl.services.bus.security import CONTROL_USER
 from pogrl.services.bus.zenoh_bus import connect_when_ready
 from pogrl.services.config.settings import ConfigError, RunConfig, dump_config, load_config
 from pogrl.services.roles.scheduler_service import SchedulerService
+from pogrl.services.runtime.learner_group import LearnerGroupSupervisor, is_rank_name
 from pogrl.services.runtime.processes import ProcessGroup
 from pogrl.services.runtime.progress import Progress
 from pogrl.services.runtime.supervisor import ActorSupervisor, RoleDownError, RunRoles, ServiceSupervisor
 from pogrl.services.runtime.topology import Placement, service_args
+from pogrl.services.runtime.warm import warm_context
 
 CONFIG_FILE = "config.yaml"
 ENDPOINT_FILE = "router_endpoint"  # the run's router, for processes that attach later (pogrl robot)
@@ -54,6 +57,7 @@ class Watch:
     bus: Bus
     keys: Keys
     bounds: ReportBounds | None = None  # what the run's learner can report; None: take every report
+    learners: int = 1  # a learner group: done once each of its ranks has reported done
 
     def __post_init__(self) -> None:
         self.wake = threading.Event()
@@ -62,6 +66,7 @@ class Watch:
         self._commands = self.bus.subscribe(self.keys.command, wake=self.wake)
         self.mixing: MixingState | None = None
         self.report: SampleReport | None = None
+        self.rank_done: dict[str, bool] = {}  # a group's rank learner ids -> their latest report's done
         self.stop_requested = False
 
     def poll(self, timeout: float) -> None:
@@ -80,6 +85,8 @@ class Watch:
             except ProtocolError:
                 continue
             self.report = report
+            if learner_rank(report.learner_id) is not None:
+                self.rank_done[report.learner_id] = report.done
         for sample in self._commands.inbox.drain():
             try:
                 command = Decoder(Command).decode(sample.payload, self.keys.run_id)
@@ -89,11 +96,13 @@ class Watch:
 
     @property
     def done(self) -> bool:
+        if self.learners > 1:
+            return all(self.rank_done.get(learner_id(r), False) for r in range(self.learners))
         return self.report is not None and self.report.done
 
 
 def run_bounds(config: RunConfig) -> ReportBounds:
-    return report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor)
+    return report_bounds(config.steps, config.chunk_rows, config.actors, config.envs_per_actor, config.learners)
 
 
 def check_task(config: RunConfig) -> None:
@@ -199,6 +208,21 @@ def role_command(role: str, placement: Placement, restart: int, index: int | Non
     return [*args, "--restart", str(restart)] if role == "actor" else args
 
 
+def learner_supervisor(group: ProcessGroup, placement: Placement, learners: int) -> ServiceSupervisor:
+    """The learner role: one process, or a group of `learners` ranks on a TCP store at 127.0.0.1 and a free port
+    picked at each (re)start, restarted together (pogrl.services.runtime.learner_group)."""
+    def one(restart: int) -> list[str]:
+        return role_command("learner", placement, restart)
+
+    if learners == 1:
+        return ServiceSupervisor(group, "learner", one, warm=True)
+
+    def rank(r: int, restart: int, port: int) -> list[str]:
+        return [*one(restart), "--rank", str(r), "--world-size", str(learners), "--group-port", str(port)]
+
+    return LearnerGroupSupervisor(group, "learner", one, warm=True, world=learners, rank_args=rank, port=free_port)
+
+
 def summary_stamp(run_dir: Path) -> int | None:
     """When the summary file was last written (ns), None when there is none."""
     try:
@@ -243,6 +267,7 @@ def train_processes(
     `started_at` (time.time()): when the command began, the origin of the summary's time_to_first_* (default:
     this call)."""
     started, started_at = time.monotonic(), time.time() if started_at is None else started_at
+    warm = warm_context(config.algorithm.preload) if config.warm_start else None  # its imports overlap what follows
     check_task(config)
     credentials = write_embedded_secrets(run_dir, config, api_port)  # fresh: each role its own bus user
     config = credentials.secured(config)
@@ -252,7 +277,10 @@ def train_processes(
     stamp = summary_stamp(run_dir)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     (run_dir / ENDPOINT_FILE).write_text(endpoint + "\n")
-    group = ProcessGroup(run_dir / "logs", child_env=credentials.child_env)
+    def child_env(name: str) -> Mapping[str, str]:  # every rank of a learner group is the learner user
+        return credentials.child_env("learner" if is_rank_name(name) else name)
+
+    group = ProcessGroup(run_dir / "logs", child_env=child_env, warm=warm)
     placement = Placement(config=str(config_path), connect=endpoint, listen=endpoint, run_dir=str(run_dir),
                           api_port=api_port or 0, router_config=True, resume=resume, scheduler_state=True)
     keys = Keys(config.run_id)
@@ -263,20 +291,20 @@ def train_processes(
         bar.note(f"starting the router on {endpoint}, the scheduler, the learner and {config.actors} actor(s)")
         scheduler = ServiceSupervisor(group, "scheduler", lambda restart: role_command("scheduler", placement, restart))
         scheduler.start()
-        api = None
+        learner = learner_supervisor(group, placement, config.learners)
+        learner.start()
+        actors = ActorSupervisor(group, lambda i, restart: role_command("actor", placement, restart, i),
+                                 config.actors, warm=True)
+        actors.start()
+        api = None  # last: nothing waits on it, and its imports would slow the roles the first step waits on
         if api_port is not None:
             api = ServiceSupervisor(group, "api", lambda restart: role_command("api", placement, restart))
             api.start()
-        learner = ServiceSupervisor(group, "learner", lambda restart: role_command("learner", placement, restart))
-        learner.start()
-        actors = ActorSupervisor(group, lambda i, restart: role_command("actor", placement, restart, i),
-                                 config.actors)
-        actors.start()
         roles = RunRoles(router, scheduler, learner, actors, api)
         bus = connect_when_ready(credentials.client(endpoint, CONTROL_USER), lambda: router.running)
         bar.note("router up")
         try:
-            watch = Watch(bus, keys, run_bounds(config))
+            watch = Watch(bus, keys, run_bounds(config), config.learners)
             stopped = supervise(watch, roles, bar, lambda: stopped_since(run_dir, stamp))
             if not stopped:
                 send_stop(bus, keys)
@@ -303,6 +331,9 @@ def train_in_process(
     from pogrl.services.roles.learner_service import LearnerService
 
     started, started_at = time.monotonic(), time.time() if started_at is None else started_at
+    if config.learners > 1:
+        raise RunInputError(f"learners {config.learners} needs processes (a torch.distributed group); "
+                            "drop --in-process or use learners: 1")
     check_task(config)
     prepare_run_dir(config, run_dir)
     hub = MemoryHub()

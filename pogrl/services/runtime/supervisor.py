@@ -33,13 +33,14 @@ class ActorSupervisor:
     actor_args: Callable[[int, int], list[str]]  # (index, restart) -> CLI arguments
     count: int
     policy: RestartPolicy = RestartPolicy()
+    warm: bool = False  # fork from the group's warm interpreter
     restarts: dict[int, int] = field(default_factory=dict)
     _due: dict[int, float] = field(default_factory=dict)
     _children: dict[int, Child] = field(default_factory=dict)
 
     def start(self) -> None:
         for index in range(self.count):
-            self._children[index] = self.group.start(f"actor-{index}", self.actor_args(index, 0))
+            self._children[index] = self.group.start(f"actor-{index}", self.actor_args(index, 0), self.warm)
 
     def poll(self) -> None:
         """Schedule restarts of exited actors and start those whose backoff has passed."""
@@ -87,12 +88,13 @@ class ServiceSupervisor:
     name: str
     args: Callable[[int], list[str]]  # restart number -> CLI arguments
     policy: RestartPolicy = RestartPolicy()
+    warm: bool = False  # fork from the group's warm interpreter
     restarts: int = 0
     _due: float | None = None
     _child: Child | None = None
 
     def start(self) -> None:
-        self._child = self.group.start(self.name, self.args(0))
+        self._child = self.group.start(self.name, self.args(0), self.warm)
 
     def poll(self) -> None:
         """Schedule a restart when the service exited, and start it once its backoff has passed."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import pytest
 import torch
@@ -76,9 +78,10 @@ def test_smoke_actor_to_replay_to_update_and_back() -> None:
 
 
 @pytest.mark.slow
-def test_sac_learns_pendulum() -> None:
-    """The paper's sizes (2x256, batch 256); about 2 minutes on one CPU thread."""
-    config = SACConfig(learning_starts=1000, buffer_size=100_000)
+@pytest.mark.parametrize("matmul_dtype", ["float32", "bfloat16"])
+def test_sac_learns_pendulum(matmul_dtype: Literal["float32", "bfloat16"]) -> None:
+    """The paper's sizes (2x256, batch 256); about 2 minutes on one CPU thread (bfloat16: about 1)."""
+    config = SACConfig(learning_starts=1000, buffer_size=100_000, matmul_dtype=matmul_dtype)
     _, _, returns, _, _ = train(8000, config, publish_every=None)
     assert len(returns) == 40
     assert np.mean(returns[:5]) < -900  # random actions: about -1200

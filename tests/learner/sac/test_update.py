@@ -122,7 +122,7 @@ def test_default_target_entropy_and_settings() -> None:
     assert sac.target_entropy == -2.0
     c = SACConfig()
     assert (c.hidden, c.lr, c.batch_size, c.gamma, c.tau, c.updates_per_step, c.learning_starts, c.buffer_size) == (
-        (256, 256), 3e-4, 256, 0.99, 0.005, 1.0, 10_000, 500_000
+        (256, 256), 3e-4, 256, 0.99, 0.005, 1.0, 100, 500_000
     )
     assert sac.spec.kind == "squashed_gaussian"
     assert sac.spec.activation == "relu"

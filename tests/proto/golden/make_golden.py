@@ -39,9 +39,11 @@ from pogrl.proto import (  # noqa: E402
     SampleReport,
     ScheduleSpec,
     Stats,
+    TrajectoryBulk,
     TrajectoryChunk,
     encode,
 )
+from pogrl.proto.bulk import bulk_of  # noqa: E402
 
 RUN = "run-1"
 
@@ -212,6 +214,24 @@ def recurrent_chunk(run_id: str = RUN) -> TrajectoryChunk:
     return msgspec.structs.replace(chunk(run_id=run_id), policy_state=arr(state, "float32"))
 
 
+def bulk(run_id: str = RUN) -> TrajectoryBulk:
+    """A bulk (minor 8) of two chunks of actor-0 at version 3: the discrete chunk (environment 1, 1 context
+    row, 2 new) and a whole 2-step episode of environment 2."""
+    episode = msgspec.structs.replace(chunk(run_id=run_id, n_rows=2, n_context=0, first_step=0), env_index=2,
+                                      episode_id=8)
+    return bulk_of([chunk(run_id=run_id), episode], seq=43)
+
+
+def recurrent_bulk(run_id: str = RUN) -> TrajectoryBulk:
+    """The recurrent chunk alone as a bulk: `policy_state` float32 [1, 4, 2]."""
+    return bulk_of([recurrent_chunk(run_id)], seq=44)
+
+
+def policy_weights_minor(run_id: str = RUN) -> PolicyWeights:
+    """The placeholder weights from a learner of minor 8 (`minor`: it takes TrajectoryBulk)."""
+    return msgspec.structs.replace(policy_weights(run_id), minor=8)
+
+
 def squashed_policy_weights(run_id: str = RUN) -> PolicyWeights:
     """SAC's acting policy (kind squashed_gaussian, minor 1) with the real network's tensors: input 3 ->
     [4] (relu) -> [mean, log std] of one action in [-2, 2] (scale 2, bias 0), from a learner resumed once
@@ -279,6 +299,8 @@ def golden_messages() -> dict[str, Message]:
         "trajectory_chunk_discrete": chunk(),
         "trajectory_chunk_continuous": chunk(continuous=True, terminated_last=False),
         "trajectory_chunk_recurrent": recurrent_chunk(),
+        "trajectory_bulk": bulk(),
+        "trajectory_bulk_recurrent": recurrent_bulk(),
         "mixing_state": mixing_state(),
         "mixing_state_credits": mixing_state_with_credits(),
         "mixing_state_schedule_step": mixing_state_with_schedule("step"),
@@ -286,6 +308,7 @@ def golden_messages() -> dict[str, Message]:
         "mixing_state_schedule_table": mixing_state_with_schedule("table"),
         "mixing_state_schedule_constant": mixing_state_with_schedule("constant"),
         "policy_weights": policy_weights(),
+        "policy_weights_minor": policy_weights_minor(),
         "policy_weights_squashed": squashed_policy_weights(),
         "policy_weights_recurrent": recurrent_policy_weights(),
         "sample_report": sample_report(),

@@ -19,7 +19,8 @@ from pogrl.services.config.schema import default_text, fields, sections, type_te
 from pogrl.services.config.settings import build_config, dump_config, run_config_schema
 
 DOCS = Path(__file__).resolve().parents[3] / "docs" / "configuration.md"
-SECTIONS = {"", "schedule", "ppo", "ppo_lstm", "copos", "trpo", "sac", "bus", "bus.security", "bus.security.tls",
+SECTIONS = {"", "schedule", "ppo", "ppo_lstm", "copos", "trpo", "sac", "distill", "distill.teacher_spec",
+            "bus", "bus.security", "bus.security.tls",
             "bus.security.usrpwd", "api"}
 
 

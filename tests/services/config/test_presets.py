@@ -52,7 +52,7 @@ def test_every_preset_names_real_fields() -> None:
             config = build_config({"task": task_id, "algo": algo})  # a misspelt preset field fails here
             assert config.presets == task_presets(task_id, algo)
             applied.update(config.presets)
-    assert applied == {"rocksample-throughput", "copos/mujoco", "trpo/mujoco"}
+    assert applied == {"rocksample-throughput", "copos/mujoco", "trpo/mujoco", "sac/mujoco-warmup"}
 
 
 def test_config_yaml_names_the_presets_applied_and_an_empty_list_turns_them_off(tmp_path: Path) -> None:

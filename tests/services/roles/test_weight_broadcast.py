@@ -11,7 +11,8 @@ import msgspec
 import pytest
 
 from pogrl.actor.core import task_layout
-from pogrl.proto import PROTOCOL_MAJOR, Decoder, Keys, MixingState, PolicyWeights, TrajectoryChunk, encode
+from pogrl.proto import PROTOCOL_MAJOR, Keys, MixingState, PolicyWeights, encode
+from pogrl.proto.codec import chunk_decoder
 from pogrl.services.bus.memory import MemoryBus, MemoryHub
 from pogrl.services.config.settings import build_config
 from pogrl.services.roles.actor_service import ActorService
@@ -50,7 +51,7 @@ def test_every_live_actor_acts_with_the_new_version(algo: str, delivery: str) ->
 
     def collect() -> None:
         for sample in chunks.inbox.drain():
-            chunk = Decoder(TrajectoryChunk).decode(sample.payload, "run")
+            chunk = chunk_decoder().decode(sample.payload, "run")  # chunks or bulks: their version
             versions[chunk.actor_id].append(chunk.policy_version)
 
     def all_acted_with(version: int) -> bool:

@@ -102,7 +102,7 @@ def test_a_replaced_child_keeps_its_place_so_the_router_is_stopped_last(tmp_path
                                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     group = ProcessGroup(tmp_path)
 
-    def spawn(name: str, args: list[str]) -> Child:
+    def spawn(name: str, args: list[str], warm: bool = False) -> Child:
         return Child(name, object(), (tmp_path / f"{name}-{len(args)}.log").open("ab"))  # type: ignore[arg-type]
 
     monkeypatch.setattr(group, "_spawn", spawn)

@@ -27,7 +27,7 @@ class FakeChild:
 class FakeGroup:
     started: list[FakeChild] = field(default_factory=list)
 
-    def start(self, name: str, args: list[str]) -> FakeChild:
+    def start(self, name: str, args: list[str], warm: bool = False) -> FakeChild:
         self.started.append(FakeChild(name, args))
         return self.started[-1]
 

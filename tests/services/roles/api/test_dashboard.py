@@ -39,9 +39,9 @@ pytestmark = pytest.mark.skipif(
 
 
 def diagnostics(i: int) -> dict[str, float]:
-    """What PPO adds to a record: losses, entropy, KL."""
+    """What a learner adds to a record: losses, entropy, KL (PPO's), the policy lag in updates (SAC's)."""
     return {"loss/policy": -0.01 * i, "loss/value": 50.0 / i, "policy/entropy": 0.69 - 0.01 * i,
-            "policy/kl": 0.01 + 0.001 * i}
+            "policy/kl": 0.01 + 0.001 * i, "lag/updates_mean": 500.0 + i, "lag/updates_max": 1000.0 + i}
 
 
 class DiagnosticsBus(MemoryBus):
@@ -129,6 +129,8 @@ def test_dashboard_plots_live_data_and_lists_actors(api: tuple[ApiService, str],
         check_updates_scale(browser)
         for panel in ("loss", "entropy", "kl", "value"):
             assert svg_points(browser, panel) == 16, panel
+        assert svg_points(browser, "staleness") == 2 * 16  # mean and max
+        assert browser.evaluate("document.getElementById('staleness').textContent") == "516 / 1016 updates"
         rows = browser.evaluate("[...document.querySelectorAll('#actors tbody tr')]"
                                 ".map(r => [...r.cells].map(c => c.textContent))")
         assert [r[0] for r in rows] == ["actor-0", "actor-1", "actor-2"]

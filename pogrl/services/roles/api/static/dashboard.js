@@ -21,6 +21,9 @@
     value: { title: "value fit vs samples", yLabel: "value loss", series: [
       { name: "loss/value", label: "value", color: "#8c564b" },
       { name: "loss/critic", label: "critic", color: "#bcbd22" }] },
+    staleness: { title: "policy lag of trained samples vs samples", yLabel: "updates", series: [
+      { name: "lag/updates_mean", label: "mean", color: "#7f7f7f" },
+      { name: "lag/updates_max", label: "max", color: "#d62728", dash: "5 3" }] },
   };
 
   const state = { records: [], points: [], since: 0, sinceTime: 0, refreshes: 0, errors: 0, status: null };
@@ -108,6 +111,9 @@
       }
       if (r.return_last40 !== undefined && r.return_last40 !== null) data.all.push([x, r.return_last40]);
     }
+    const lagged = state.records.filter(r => r["lag/updates_mean"] !== undefined && r["lag/updates_mean"] !== null);
+    const lag = lagged.length ? lagged[lagged.length - 1] : {};
+    text("staleness", `${num(lag["lag/updates_mean"], 0)} / ${num(lag["lag/updates_max"], 0)} updates`);
     const marks = s && s.n_mix ? [{ x: s.n_mix, label: "N_MIX" }] : [];
     returns.update(data, marks);
     for (const [id, panel] of Object.entries(LEARNER_PANELS)) {
