@@ -51,15 +51,23 @@ def test_guided_ppo_learns_masked_cartpole_over_zenoh(run_dir: Path) -> None:
     assert processes_mentioning(str(run_dir)) == []
 
 
-def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
-    launcher = subprocess.Popen(
-        train_command("--steps", "10000000", "--actors", "2", "--run-dir", str(run_dir)),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )
+def start_long_run(run_dir: Path, actors: int) -> tuple[subprocess.Popen[bytes], list[int], list[int]]:
+    """A run far from its end, once it has updated: the launcher, its roles and every process below it."""
+    command = train_command("--steps", "10000000", "--actors", str(actors), "--run-dir", str(run_dir))
+    launcher = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    metrics = run_dir / "metrics.jsonl"
     try:
-        metrics = run_dir / "metrics.jsonl"
         wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first update", launcher)
-        roles, everything = role_processes(launcher.pid), descendants_of(launcher.pid)
+    except BaseException:
+        launcher.kill()
+        launcher.wait()
+        raise
+    return launcher, role_processes(launcher.pid), descendants_of(launcher.pid)
+
+
+def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
+    launcher, roles, everything = start_long_run(run_dir, actors=2)
+    try:
         print("injected SIGINT into the launcher; roles before:", roles, "all processes below it:", everything)
         assert len(roles) == 5  # router, scheduler, learner, 2 actors
         launcher.send_signal(signal.SIGINT)
@@ -75,14 +83,8 @@ def test_ctrl_c_stops_every_process(run_dir: Path) -> None:
 def test_a_killed_launcher_leaves_no_process_behind(run_dir: Path) -> None:
     """SIGKILL gives the launcher no chance to stop its roles: each must notice on its own (the spawned ones
     watch the launcher, the forked ones the warm interpreter, which exits with the launcher)."""
-    launcher = subprocess.Popen(
-        train_command("--steps", "10000000", "--actors", "1", "--run-dir", str(run_dir)),
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )
+    launcher, roles, everything = start_long_run(run_dir, actors=1)
     try:
-        metrics = run_dir / "metrics.jsonl"
-        wait_for(lambda: metrics.exists() and metrics.read_text().count("\n") >= 1, 120, "a first update", launcher)
-        roles, everything = role_processes(launcher.pid), descendants_of(launcher.pid)
         assert len(roles) == 4  # router, scheduler, learner, 1 actor
         launcher.kill()
         launcher.wait(timeout=30)
