@@ -214,9 +214,7 @@ def test_pogrl_train_starts_the_same_services_as_the_topology(tmp_path: Path,
     endpoint = started[0][1][2]
     placement = Placement(config=str(tmp_path / "config.yaml"), connect=endpoint, listen=endpoint,
                           run_dir=str(tmp_path), api_port=8123, router_config=True, scheduler_state=True)
-    # the same command lines; the router first and the API, which nothing waits on, last
-    assert sorted((s.name, list(s.args)) for s in services(placement, actors=3)) == sorted(started)
-    assert [name for name, _ in started] == ["router", "scheduler", "learner", "actor-0", "actor-1", "actor-2", "api"]
+    assert [(s.name, list(s.args)) for s in services(placement, actors=3)] == started
     assert _RecordingGroup.forked == ["learner", "actor-0", "actor-1", "actor-2"]  # the roles that import torch
     # each child its own bus user (the router dials nobody), the launcher's own session the control user
     env = _RecordingGroup.child_env

@@ -291,15 +291,15 @@ def train_processes(
         bar.note(f"starting the router on {endpoint}, the scheduler, the learner and {config.actors} actor(s)")
         scheduler = ServiceSupervisor(group, "scheduler", lambda restart: role_command("scheduler", placement, restart))
         scheduler.start()
+        api = None  # before the learner, so that it hears the first iteration's metrics
+        if api_port is not None:
+            api = ServiceSupervisor(group, "api", lambda restart: role_command("api", placement, restart))
+            api.start()
         learner = learner_supervisor(group, placement, config.learners)
         learner.start()
         actors = ActorSupervisor(group, lambda i, restart: role_command("actor", placement, restart, i),
                                  config.actors, warm=True)
         actors.start()
-        api = None  # last: nothing waits on it, and its imports would slow the roles the first step waits on
-        if api_port is not None:
-            api = ServiceSupervisor(group, "api", lambda restart: role_command("api", placement, restart))
-            api.start()
         roles = RunRoles(router, scheduler, learner, actors, api)
         bus = connect_when_ready(credentials.client(endpoint, CONTROL_USER), lambda: router.running)
         bar.note("router up")
